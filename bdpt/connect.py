@@ -18,7 +18,8 @@ otherwise
 the connection factor c_{s,t} of his eq. 10.8; for s = 1 the "BSDF" at y0 is
 L_e⁽¹⁾ = 1/π, for t = 1 it is W_e⁽¹⁾.) A pinhole cannot be
 hit, so t = 0 does not exist. Every connection with s >= 1 and t >= 1 casts one shadow
-ray; the rays of all strategies of a batch are traced in one Embree occlusion query.
+ray; the rays of all strategies of a chunk of paths are traced in one Embree occlusion
+query.
 
 MIS bookkeeping
 ---------------
@@ -77,13 +78,15 @@ def strategy_of_slot(kmax: int) -> list[tuple[int, int]]:
 
 @jit
 def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib, target,
-            need, ray_o, ray_d, ray_t, invalid):
+            need, o32, d32, t32, invalid):
     """Evaluate every enabled strategy of paths ``lo .. hi``.
 
     Writes, per path and slot (see :func:`strategy_of_slot`), the weighted contribution,
-    the target pixel (-1 for none) and, where visibility is still unknown, a shadow ray
-    (``need``; spheres are tested here, triangles later by Embree). ``invalid[i]``
-    counts NaN or infinite contributions, which are dropped.
+    the target pixel (-1 for none) and, where visibility is still unknown, ``need`` and a
+    shadow ray (spheres are tested here, triangles later by Embree). The shadow rays are
+    packed as float32 for Embree, path by path and slot by slot, from row 0 of ``o32,
+    d32, t32``; returns their number. ``invalid[i]`` counts NaN or infinite
+    contributions, which are dropped.
     """
     cam = camera_tuple(cam_array)
     cpos = camera_position(cam)
@@ -96,6 +99,7 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
     sc, sr = G.sph_c, G.sph_r
     n_tri, eps = G.n_tri, G.eps
     n_sph = sr.shape[0]
+    ns = 0  # shadow rays packed
     for i in range(lo, hi):
         nE = ecnt[i]
         nL = lcnt[i]
@@ -255,47 +259,41 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                         continue
                     need[i, slot] = True
                     for a in range(3):
-                        ray_o[i, slot, a] = o[a]
-                        ray_d[i, slot, a] = dr[a]
-                    ray_t[i, slot] = tmax
+                        o32[ns, a] = o[a]
+                        d32[ns, a] = dr[a]
+                    t32[ns] = tmax
+                    ns += 1
                 contrib[i, slot, 0], contrib[i, slot, 1], contrib[i, slot, 2] = c
                 target[i, slot] = to
         invalid[i] = bad
+    return ns
 
 
 @jit
-def gather_shadow(need, ray_o, ray_d, ray_t, o32, d32, t32):
-    """Pack the shadow rays still to trace, path by path and slot by slot; returns their
-    number."""
+def drop_blocked(need, occluded, lo, hi, target):
+    """Take the slots of paths ``lo .. hi`` whose shadow ray Embree found blocked
+    (``occluded[m] >= 0``, in :func:`connect`'s packing order) out of the image: their
+    target becomes -1."""
     m = 0
-    for i in range(need.shape[0]):
+    for i in range(lo, hi):
         for k in range(need.shape[1]):
             if need[i, k]:
-                for a in range(3):
-                    o32[m, a] = ray_o[i, k, a]
-                    d32[m, a] = ray_d[i, k, a]
-                t32[m] = ray_t[i, k]
+                if occluded[m] >= 0:
+                    target[i, k] = -1
                 m += 1
-    return m
 
 
 @jit
-def accumulate(contrib, target, need, blocked, first_pass, pass_of, buf):
-    """Add the surviving contributions of a batch to the per-pass images ``buf``, path by
-    path and slot by slot: the same order whatever the batch size or thread count, so a
-    render is reproducible bit for bit. ``blocked`` holds Embree's answers for the slots
-    with ``need``, in :func:`gather_shadow`'s order."""
-    m = 0
+def accumulate(contrib, target, first_pass, pass_of, buf):
+    """Add the contributions of a batch that have a target to the per-pass images
+    ``buf``, path by path and slot by slot: the same order whatever the batch size or
+    thread count, so a render is reproducible bit for bit."""
     for i in range(contrib.shape[0]):
         b = pass_of[i] - first_pass
         for k in range(contrib.shape[1]):
             p = target[i, k]
             if p < 0:
                 continue
-            if need[i, k]:
-                m += 1
-                if blocked[m - 1]:
-                    continue
             buf[b, p, 0] += contrib[i, k, 0]
             buf[b, p, 1] += contrib[i, k, 1]
             buf[b, p, 2] += contrib[i, k, 2]

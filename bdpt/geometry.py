@@ -18,6 +18,7 @@ Primitive ids: triangles ``0 .. n_tri - 1`` in scene order, then spheres.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import threading
@@ -44,6 +45,8 @@ SceneArrays = namedtuple("SceneArrays", [
 ])
 
 _NO_HIT = np.inf
+#: The ray length embreex starts a closest-hit query with when given no distances.
+EMBREEX_TFAR = np.float32(1e37)
 
 
 def default_threads() -> int:
@@ -67,14 +70,58 @@ def run_split(fn, n: int, threads: int):
     if parts == 1:
         return [fn(0, n)]
     bounds = [n * k // parts for k in range(parts + 1)]
-    with _POOL_LOCK:
-        pool = _POOLS.get(parts - 1)
-        if pool is None:
-            pool = _POOLS[parts - 1] = ThreadPoolExecutor(parts - 1, thread_name_prefix="bdpt")
     # the calling thread takes the first part itself: one wake-up fewer per call
+    pool = _pool(parts - 1)
     futures = [pool.submit(fn, bounds[k], bounds[k + 1]) for k in range(1, parts)]
     first = fn(bounds[0], bounds[1])
     return [first] + [f.result() for f in futures]
+
+
+def _pool(workers: int) -> ThreadPoolExecutor:
+    with _POOL_LOCK:
+        pool = _POOLS.get(workers)
+        if pool is None:
+            pool = _POOLS[workers] = ThreadPoolExecutor(workers, thread_name_prefix="bdpt")
+    return pool
+
+
+def run_chunks(fn, n: int, threads: int, chunk: int):
+    """Call ``fn(lo, hi)`` on the consecutive chunks of ``chunk`` items of ``range(n)``,
+    on up to ``threads`` threads that each take the next chunk as soon as they are done
+    with one; results in chunk order.
+
+    Paths differ widely in cost (a pixel that sees the glass ball against one that sees a
+    wall), so equal halves of a batch keep one thread waiting for the other; several
+    chunks per thread, taken in turn, even that out. ``fn`` must release the GIL for its
+    work (Numba ``nogil`` kernels and embreex do). Should the calling thread be interrupted
+    (Ctrl-C), no further chunk starts and the other threads' chunks finish before the
+    exception goes on.
+    """
+    k = -(-n // chunk)
+    bounds = [min(n, c * chunk) for c in range(k + 1)]
+    workers = max(1, min(threads, k))
+    if workers == 1:
+        return [fn(bounds[c], bounds[c + 1]) for c in range(k)]
+    out = [None] * k
+    ticket = itertools.count()  # next() on a count is atomic under the GIL
+    stop = []
+
+    def work():
+        while not stop and (c := next(ticket)) < k:
+            out[c] = fn(bounds[c], bounds[c + 1])
+
+    futures = [_pool(workers - 1).submit(work) for _ in range(workers - 1)]
+    try:
+        work()
+    except BaseException:
+        stop.append(True)
+        raise
+    finally:
+        for f in futures:
+            f.exception()  # wait; an error of the calling thread's own goes first
+    for f in futures:
+        f.result()
+    return out
 
 
 class Geometry:
@@ -185,41 +232,56 @@ class Geometry:
             self._embree.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
 
     # ---- batched Embree queries (float32 in, as embreex wants) --------------------------
+    def trace_hits(self, o32, d32, tfar32):
+        """Closest triangle hits of rays traced on the calling thread (the renderer's
+        query; its parts run on several threads at once).
+
+        ``tfar32`` must hold :data:`EMBREEX_TFAR`, embreex's own start value, so the
+        answers are those of a call without it; embreex writes the hit distances into it
+        in place, so nothing is allocated or copied for them. Returns ``(tfar32, prim, u,
+        v)`` as embreex gives them: prim -1 for a miss, whose tfar stays the start value.
+        """
+        if self._embree is None:
+            n = o32.shape[0]
+            return tfar32, np.full(n, -1, np.int32), np.zeros(n, np.float32), \
+                np.zeros(n, np.float32)
+        r = self._embree.run(o32, d32, dists=tfar32, output=1)
+        return tfar32, r["primID"], r["u"], r["v"]
+
+    def trace_occluded(self, o32, d32, tfar32):
+        """Occlusion of rays traced on the calling thread: int32, >= 0 where a triangle
+        blocks the ray before ``tfar32`` (which embreex only reads)."""
+        if self._embree is None:
+            return np.full(o32.shape[0], -1, np.int32)
+        return self._embree.run(o32, d32, dists=tfar32, query="OCCLUDED")
+
     def embree_intersect(self, o32, d32):
         """Closest triangle hits: ``(tfar, prim, u, v)``; prim -1 and tfar inf for misses."""
         n = o32.shape[0]
-        tfar = np.full(n, _NO_HIT, np.float32)
+        tfar = np.full(n, EMBREEX_TFAR, np.float32)
         prim = np.full(n, -1, np.int32)
         u = np.zeros(n, np.float32)
         v = np.zeros(n, np.float32)
-        if self._embree is None or n == 0:
-            return tfar, prim, u, v
 
         def part(lo, hi):
-            r = self._embree.run(o32[lo:hi], d32[lo:hi], output=1)
-            tfar[lo:hi] = r["tfar"]
-            prim[lo:hi] = r["primID"]
-            u[lo:hi] = r["u"]
-            v[lo:hi] = r["v"]
+            _, prim[lo:hi], u[lo:hi], v[lo:hi] = self.trace_hits(o32[lo:hi], d32[lo:hi],
+                                                                 tfar[lo:hi])
 
-        run_split(part, n, self.threads)
-        miss = prim < 0
-        tfar[miss] = _NO_HIT
+        if n:
+            run_split(part, n, self.threads)
+        tfar[prim < 0] = _NO_HIT
         return tfar, prim, u, v
 
     def embree_occluded(self, o32, d32, tfar32):
         """Whether a triangle blocks each ray before ``tfar32``."""
         n = o32.shape[0]
         blocked = np.zeros(n, np.bool_)
-        if self._embree is None or n == 0:
-            return blocked
 
         def part(lo, hi):
-            r = self._embree.run(o32[lo:hi], d32[lo:hi], dists=tfar32[lo:hi].copy(),
-                                 query="OCCLUDED")
-            blocked[lo:hi] = r >= 0
+            blocked[lo:hi] = self.trace_occluded(o32[lo:hi], d32[lo:hi], tfar32[lo:hi]) >= 0
 
-        run_split(part, n, self.threads)
+        if n:
+            run_split(part, n, self.threads)
         return blocked
 
     # ---- float64 queries for tests and checks -------------------------------------------

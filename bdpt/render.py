@@ -2,9 +2,10 @@
 
 The render walks the W H spp samples in passes (pass j = sample j of every pixel), in
 batches of consecutive samples. For each batch: the sampler's coordinates
-(:mod:`bdpt.dimensions`), the eye and light subpaths depth by depth with one Embree call
-per depth (:mod:`bdpt.subpaths`), every connection strategy with one batched occlusion
-query (:mod:`bdpt.connect`), and the accumulation into the film (:mod:`bdpt.film`). Every
+(:mod:`bdpt.dimensions`); then, chunk by chunk on the render's threads, the eye and light
+subpaths depth by depth with one Embree call per depth (:mod:`bdpt.subpaths`) and every
+connection strategy with one occlusion query (:mod:`bdpt.connect`); and the accumulation
+into the film (:mod:`bdpt.film`). Every
 random decision is a coordinate of the sampler, and every kernel computes a path from its
 own coordinates alone, so the same seed and settings give the same image bit for bit,
 whatever the thread count or batch size.
@@ -22,16 +23,17 @@ import numpy as np
 import lowdisc
 
 from .camera import Camera
-from .connect import HEURISTICS, accumulate, connect, gather_shadow, slot_count
+from .connect import HEURISTICS, accumulate, connect, drop_blocked, slot_count
 from .dimensions import dims_needed
 from .film import Film, save_image
-from .geometry import Geometry, default_threads, run_split
+from .geometry import Geometry, default_threads, run_chunks
 from .scene import Scene, load_scene
 from .subpaths import RayState, Walk, allocate, extend, gather_rays, start
 
 __all__ = ["RenderResult", "render"]
 
 _DEFAULT_BATCH = 1 << 13  # 8192 samples: a batch's connection data stays near the caches
+_CHUNK = 1 << 10  # samples a thread takes at a time: 8 chunks a batch balance two threads
 
 
 @dataclasses.dataclass
@@ -267,9 +269,20 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
 
 
 class _Tracer:
-    """The per-batch pipeline, with storage allocated once per render."""
+    """The per-batch pipeline, with storage allocated once per render.
 
-    def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch):
+    A batch is cut into chunks of ``chunk`` consecutive samples, and each thread takes
+    the next chunk when done with one: a chunk's subpaths are walked depth by depth (one
+    Embree call per depth for its eye and light rays), then connected (one occlusion call),
+    all on one thread, so the chunk's storage stays in that core's caches and no thread
+    waits for the other between depths. Every ray buffer is written in float32 by the
+    kernels themselves, in a region of its own per chunk. Only the sampler (a parallel
+    kernel itself) and the accumulation into the film (serial, so that contributions are
+    added in the same order whatever the thread count) run on the batch as a whole.
+    """
+
+    def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch,
+                 chunk=_CHUNK):
         self.geo, self.cam, self.sampler = geo, cam, sampler
         self.G = geo.arrays
         self.kmax = kmax
@@ -277,6 +290,7 @@ class _Tracer:
         self.heuristic = heuristic
         self.threads = threads
         self.batch = batch
+        self.chunk = chunk
         self.dims = dims_needed(kmax)
         ts, ss = np.nonzero(enabled.T)  # (t, s) pairs of enabled strategies
         self.max_eye = int(ts.max())
@@ -288,15 +302,13 @@ class _Tracer:
         self.contrib = np.zeros((batch, S, 3))
         self.target = np.zeros((batch, S), np.int32)
         self.need = np.zeros((batch, S), np.bool_)
-        self.ray_o = np.zeros((batch, S, 3), np.float32)
-        self.ray_d = np.zeros((batch, S, 3), np.float32)
-        self.ray_t = np.zeros((batch, S), np.float32)
         self.so32 = np.zeros((batch * S, 3), np.float32)
         self.sd32 = np.zeros((batch * S, 3), np.float32)
         self.st32 = np.zeros(batch * S, np.float32)
         self.rows = np.zeros(2 * batch, np.int64)
         self.o32 = np.zeros((2 * batch, 3), np.float32)
         self.d32 = np.zeros((2 * batch, 3), np.float32)
+        self.tf32 = np.zeros(2 * batch, np.float32)
         self.bad = np.zeros(batch, np.int32)
         self.rays = 0
         self.invalid = 0
@@ -307,46 +319,63 @@ class _Tracer:
         n = ids.size
         pixel = ids % P
         index = ids // P
-        E, L = self.walk(pixel, index)
-        G, cam, th = self.G, self.cam.array, self.threads
-        contrib, target, need = self.contrib[:n], self.target[:n], self.need[:n]
-        ray_o, ray_d, ray_t, bad = self.ray_o[:n], self.ray_d[:n], self.ray_t[:n], self.bad[:n]
-        run_split(lambda lo, hi: connect(G, cam, self.kmax, self.enabled, self.heuristic, pixel,
-                                         E, L, lo, hi, contrib, target, need, ray_o, ray_d,
-                                         ray_t, bad), n, th)
+        u, E, ER, L, LR = self._prepare(pixel, index)
+        contrib, target, bad = self.contrib[:n], self.target[:n], self.bad[:n]
+
+        def part(lo, hi):
+            return (self._walk(pixel, u, E, ER, L, LR, lo, hi)
+                    + self._connect(pixel, E, L, lo, hi))
+
+        self.rays += sum(run_chunks(part, n, self.threads, self.chunk))
         self.invalid += int(bad.sum())
-        ms = gather_shadow(need, ray_o, ray_d, ray_t, self.so32, self.sd32, self.st32)
-        blocked = self.geo.embree_occluded(self.so32[:ms], self.sd32[:ms], self.st32[:ms])
-        self.rays += ms
-        accumulate(contrib, target, need, blocked, first_pass, index, buf)
+        accumulate(contrib, target, first_pass, index, buf)
 
     def walk(self, pixel, index):
         """The eye and light subpaths of samples (pixel, index), depth by depth; views of
         the tracer's storage, valid until the next call."""
+        u, E, ER, L, LR = self._prepare(pixel, index)
+        self.rays += sum(run_chunks(lambda lo, hi: self._walk(pixel, u, E, ER, L, LR, lo, hi),
+                                    pixel.size, self.threads, self.chunk))
+        return E, L
+
+    def _prepare(self, pixel, index):
+        """The sampler's coordinates and views of the subpath storage for ``pixel.size``
+        samples."""
         n = pixel.size
         u = np.ascontiguousarray(self.sampler.samples(pixel, index, self.dims))
-        E = Walk(*(a[:n] for a in self.E))
-        ER = RayState(*(a[:n] for a in self.ER))
-        L = Walk(*(a[:n] for a in self.L))
-        LR = RayState(*(a[:n] for a in self.LR))
-        G, cam, th = self.G, self.cam.array, self.threads
-        me, ml = self.max_eye, self.max_light
-        run_split(lambda lo, hi: start(G, cam, pixel, u, E, ER, L, LR, me, ml, lo, hi), n, th)
-        rows, o32, d32 = self.rows, self.o32, self.d32
+        return (u, Walk(*(a[:n] for a in self.E)), RayState(*(a[:n] for a in self.ER)),
+                Walk(*(a[:n] for a in self.L)), RayState(*(a[:n] for a in self.LR)))
+
+    def _walk(self, pixel, u, E, ER, L, LR, lo, hi):
+        """Subpaths ``lo .. hi``, from their first vertices to their last; returns the
+        number of rays traced."""
+        G, cam, me, ml = self.G, self.cam.array, self.max_eye, self.max_light
+        start(G, cam, pixel, u, E, ER, L, LR, me, ml, lo, hi)
+        # this chunk's region of the ray buffers: up to one eye and one light ray a path
+        a, b = 2 * lo, 2 * hi
+        rows, o32, d32, tf32 = self.rows[a:b], self.o32[a:b], self.d32[a:b], self.tf32[a:b]
+        rays = 0
         while True:
-            ne, m = gather_rays(ER, LR, rows, o32, d32)
+            ne, m = gather_rays(ER, LR, lo, hi, rows, o32, d32, tf32)
             if m == 0:
-                break
-            # one Embree call for the eye and the light rays of this depth
-            tfar, prim, bu, bv = self.geo.embree_intersect(o32[:m], d32[:m])
-            self.rays += m
+                return rays
+            rays += m
+            tfar, prim, bu, bv = self.geo.trace_hits(o32[:m], d32[:m], tf32[:m])
+            if ne:
+                extend(G, cam, u, rows, tfar, prim, bu, bv, E, ER, True, me, 0, ne)
+            if m > ne:
+                extend(G, cam, u, rows, tfar, prim, bu, bv, L, LR, False, ml, ne, m)
 
-            def part(lo, hi, ne=ne, hit=(tfar, prim, bu, bv)):
-                # each thread takes its share of the eye rows, then of the light rows
-                if lo < ne:
-                    extend(G, cam, u, rows, *hit, E, ER, True, me, lo, min(hi, ne))
-                if hi > ne:
-                    extend(G, cam, u, rows, *hit, L, LR, False, ml, max(lo, ne), hi)
-
-            run_split(part, m, th)
-        return E, L
+    def _connect(self, pixel, E, L, lo, hi):
+        """Every strategy of paths ``lo .. hi`` and their shadow rays; returns the number
+        of rays traced."""
+        S = self.slots
+        a, b = lo * S, hi * S  # this chunk's region: up to one shadow ray a slot
+        o32, d32, t32 = self.so32[a:b], self.sd32[a:b], self.st32[a:b]
+        m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, pixel,
+                    E, L, lo, hi, self.contrib, self.target, self.need, o32, d32, t32,
+                    self.bad)
+        if m:
+            occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
+            drop_blocked(self.need, occluded, lo, hi, self.target)
+        return m

@@ -1,5 +1,6 @@
 """Eye and light subpaths as wavefronts: every path of a batch advances one vertex per
-depth, and each depth is one Embree call for all eye and light rays together.
+depth, and each depth is one Embree call for all eye and light rays of a chunk of paths
+together.
 
 A subpath is stored as Veach's vertices with the quantities the connections need
 (Veach 1997, Sec. 10.2; the bookkeeping of pbrt-v3's ``Vertex``):
@@ -276,24 +277,25 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
 
 
 @jit
-def _pack(act, o, d, rows, o32, d32, m):
-    for i in range(act.shape[0]):
-        if act[i]:
-            rows[m] = i
-            o32[m, 0] = o[i, 0]
-            o32[m, 1] = o[i, 1]
-            o32[m, 2] = o[i, 2]
-            d32[m, 0] = d[i, 0]
-            d32[m, 1] = d[i, 1]
-            d32[m, 2] = d[i, 2]
-            m += 1
-    return m
-
-
-def gather_rays(ER, LR, rows, o32, d32):
-    """Pack the active eye rays, then the active light rays, as float32 for Embree.
+def gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32):
+    """Pack the active eye rays of subpaths ``lo .. hi``, then their active light rays,
+    as float32 for Embree, each with ``tfar32`` = 1e37 (the start value embreex uses by
+    itself, see :meth:`~bdpt.geometry.Geometry.trace_hits`).
 
     Returns ``(ne, m)``: ``rows[:ne]`` are eye subpaths, ``rows[ne:m]`` light subpaths.
     """
-    ne = _pack(ER.active, ER.o, ER.d, rows, o32, d32, 0)
-    return ne, _pack(LR.active, LR.o, LR.d, rows, o32, d32, ne)
+    ne = _pack(ER.active, ER.o, ER.d, lo, hi, rows, o32, d32, tfar32, 0)
+    return ne, _pack(LR.active, LR.o, LR.d, lo, hi, rows, o32, d32, tfar32, ne)
+
+
+@jit(inline="always")
+def _pack(act, o, d, lo, hi, rows, o32, d32, tfar32, m):
+    for i in range(lo, hi):
+        if act[i]:
+            rows[m] = i
+            for a in range(3):
+                o32[m, a] = o[i, a]
+                d32[m, a] = d[i, a]
+            tfar32[m] = np.float32(1e37)
+            m += 1
+    return m

@@ -84,9 +84,9 @@ def _weights(geo, cam, on, E1, L1, k, pixel):
         contrib = np.zeros((n, S, 3))
         target = np.zeros((n, S), np.int32)
         need = np.zeros((n, S), np.bool_)
-        ray_o = np.zeros((n, S, 3), np.float32)
-        ray_d = np.zeros((n, S, 3), np.float32)
-        ray_t = np.zeros((n, S), np.float32)
+        ray_o = np.zeros((n * S, 3), np.float32)
+        ray_d = np.zeros((n * S, 3), np.float32)
+        ray_t = np.zeros(n * S, np.float32)
         bad = np.zeros(n, np.int32)
         connect(geo.arrays, cam.array, KMAX, on, heuristic, np.full(n, pixel, np.int64), E1, L1,
                 0, n, contrib, target, need, ray_o, ray_d, ray_t, bad)
@@ -146,8 +146,8 @@ def test_mis_power_heuristic_weights_sum_to_one():
         for heuristic in (1, 2):
             contrib = np.zeros((k + 1, S, 3))
             target = np.zeros((k + 1, S), np.int32)
-            args = (np.zeros((k + 1, S), np.bool_), np.zeros((k + 1, S, 3), np.float32),
-                    np.zeros((k + 1, S, 3), np.float32), np.zeros((k + 1, S), np.float32),
+            args = (np.zeros((k + 1, S), np.bool_), np.zeros(((k + 1) * S, 3), np.float32),
+                    np.zeros(((k + 1) * S, 3), np.float32), np.zeros((k + 1) * S, np.float32),
                     np.zeros(k + 1, np.int32))
             connect(geo.arrays, cam.array, KMAX, on, heuristic, np.full(k + 1, i, np.int64),
                     E1, L1, 0, k + 1, contrib, target, *args)

@@ -1,0 +1,130 @@
+"""The render pipeline's plumbing: chunks, threads and the float32 ray buffers the kernels
+pack for Embree, each checked against the plain NumPy it replaces."""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+import bdpt
+import lowdisc
+from bdpt.camera import Camera
+from bdpt.connect import connect, drop_blocked, slot_count
+from bdpt.geometry import EMBREEX_TFAR, Geometry, run_chunks
+from bdpt.subpaths import RayState, gather_rays
+
+RNG = np.random.default_rng(11)
+
+
+def _tracer(name, n, *, threads=1, chunk=1024, kmax=None):
+    render_module = sys.modules["bdpt.render"]
+    scene = bdpt.scenes.get(name)
+    kmax = scene.render_settings["kmax"] if kmax is None else kmax
+    geo = Geometry(scene, threads=threads)
+    cam = Camera.from_dict(scene.camera, width=32, height=32)
+    on = render_module.enabled_strategies(kmax, True)
+    sampler = lowdisc.samplers.get("mc", spp=4, seed=3)
+    return render_module._Tracer(geo, cam, sampler, kmax, on, 0, threads, n, chunk=chunk)
+
+
+def test_gather_rays_packs_the_active_rows_of_a_range_like_numpy():
+    n = 500
+    rays = [RayState(RNG.normal(size=(n, 3)), RNG.normal(size=(n, 3)), np.zeros((n, 3)),
+                     RNG.random(n) < p) for p in (0.3, 0.7)]
+    rows = np.full(2 * n, -7, np.int64)
+    o32 = np.zeros((2 * n, 3), np.float32)
+    d32 = np.zeros((2 * n, 3), np.float32)
+    t32 = np.zeros(2 * n, np.float32)
+    lo, hi = 123, 401
+    ne, m = gather_rays(rays[0], rays[1], lo, hi, rows, o32, d32, t32)
+    want = [lo + np.flatnonzero(r.active[lo:hi]) for r in rays]
+    assert ne == want[0].size and m == ne + want[1].size
+    np.testing.assert_array_equal(rows[:m], np.concatenate(want))
+    np.testing.assert_array_equal(o32[:m], np.concatenate(
+        [r.o[w] for r, w in zip(rays, want, strict=True)]).astype(np.float32))
+    np.testing.assert_array_equal(d32[:m], np.concatenate(
+        [r.d[w] for r, w in zip(rays, want, strict=True)]).astype(np.float32))
+    assert np.all(t32[:m] == EMBREEX_TFAR) and np.all(rows[m:] == -7)
+
+
+def test_trace_hits_answers_as_embreex_without_distances():
+    geo = Geometry(bdpt.scenes.get("office"))
+    n = 5000
+    o = RNG.uniform(geo.bbox[0], geo.bbox[1], (n, 3)).astype(np.float32)
+    d = RNG.normal(size=(n, 3))
+    d = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
+    t32 = np.full(n, EMBREEX_TFAR, np.float32)
+    tfar, prim, u, v = geo.trace_hits(o, d, t32)
+    ref = geo._embree.run(o, d, output=1)
+    assert tfar is t32  # written in place: no copy
+    for got, key in ((tfar, "tfar"), (prim, "primID"), (u, "u"), (v, "v")):
+        np.testing.assert_array_equal(got, ref[key])
+    assert (prim >= 0).mean() > 0.5
+
+
+def test_connect_packs_shadow_rays_in_slot_order_and_drop_blocked_matches_numpy():
+    """Shadow rays are packed path by path and slot by slot; a chunk packs exactly its
+    paths' part of the whole batch's list, and dropping the blocked slots is NumPy's
+    boolean-mask assignment (row-major, the same order)."""
+    n = 600
+    tr = _tracer("glass_sphere", n)
+    pixel = RNG.integers(0, 32 * 32, n)
+    E, L = tr.walk(pixel, RNG.integers(0, 4, n))
+    S = slot_count(tr.kmax)
+
+    def run(lo, hi, target, need):
+        o32 = np.zeros(((hi - lo) * S, 3), np.float32)
+        d32 = np.zeros_like(o32)
+        t32 = np.zeros((hi - lo) * S, np.float32)
+        m = connect(tr.G, tr.cam.array, tr.kmax, tr.enabled, 0, pixel, E, L, lo, hi,
+                    np.zeros((n, S, 3)), target, need, o32, d32, t32, np.zeros(n, np.int32))
+        return o32[:m], d32[:m], t32[:m]
+
+    target, need = np.zeros((n, S), np.int32), np.zeros((n, S), np.bool_)
+    whole = run(0, n, target, need)
+    assert whole[0].shape[0] == need.sum() > n  # several shadow rays a path
+    t2, n2 = np.zeros_like(target), np.zeros_like(need)
+    parts = [run(lo, hi, t2, n2) for lo, hi in ((0, 250), (250, 251), (251, n))]
+    for k in range(3):
+        np.testing.assert_array_equal(np.concatenate([p[k] for p in parts]), whole[k])
+    np.testing.assert_array_equal(t2, target)
+
+    occluded = np.where(RNG.random(need.sum()) < 0.4, 0, -1).astype(np.int32)
+    want = target.copy()
+    want[need] = np.where(occluded >= 0, -1, want[need])
+    drop_blocked(need, occluded, 0, n, target)
+    np.testing.assert_array_equal(target, want)
+
+
+def test_chunks_and_threads_leave_a_batch_unchanged():
+    n = 1500
+    pixel_ids = np.arange(n, dtype=np.int64)
+    bufs, rays = [], []
+    for threads, chunk in ((1, 1500), (2, 97), (2, 1024)):
+        tr = _tracer("glass_sphere", n, threads=threads, chunk=chunk)
+        buf = np.zeros((2, 32 * 32, 3))
+        tr.trace(pixel_ids, 32 * 32, 0, buf)
+        bufs.append(buf)
+        rays.append((tr.rays, tr.invalid))
+    for b, r in zip(bufs[1:], rays[1:], strict=True):
+        np.testing.assert_array_equal(b, bufs[0])
+        assert r == rays[0]
+
+
+def test_run_chunks_covers_the_range_in_order_on_several_threads():
+    threads = set()
+    out = run_chunks(lambda lo, hi: threads.add(threading.get_ident()) or (lo, hi), 1000, 2, 64)
+    assert 1 <= len(threads) <= 2 and out == [(lo, min(lo + 64, 1000)) for lo in range(0, 1000, 64)]
+    assert run_chunks(lambda lo, hi: (lo, hi), 10, 4, 64) == [(0, 10)]
+    assert run_chunks(lambda lo, hi: (lo, hi), 0, 2, 64) == []
+
+    def fail(lo, hi):
+        if lo == 320:
+            raise ValueError("chunk 5")
+        return lo
+
+    with pytest.raises(ValueError, match="chunk 5"):
+        run_chunks(fail, 1000, 2, 64)
