@@ -2,10 +2,11 @@
 second, and equal-time RMSE against Mitsuba 3's path tracer on ``glass_sphere``.
 
 Throughput. A render is repeated with every Embree query recorded (the same seed gives
-the same rays); the recorded batches are then traced again by embreex alone, split over
-the same threads — the ceiling the renderer could reach if everything but ray casting
-were free. The ratio of the renderer's rays per second to that ceiling is the share of
-the renderer's time spent in Embree. Samples per second count one eye and one light
+the same rays); the recorded calls are then made again by embreex alone, on as many
+threads as the renderer used, each thread taking the next call when done with one (as the
+renderer's threads take its chunks) — the ceiling the renderer could reach if everything
+but ray casting were free. The ratio of the renderer's rays per second to that ceiling is
+the share of the renderer's time spent in Embree. Samples per second count one eye and one light
 subpath with all their connections per sample.
 
 Quality. A master image (BDPT, many samples, as independent replications so its own
@@ -17,14 +18,16 @@ scene converted to its format (``scalar_rgb``, path tracer, max_depth = kmax, Ru
 roulette off, box pixel filter); a long Mitsuba render against the master shows the two
 renderers converge to the same image.
 
-Run ``python benchmarks/render.py [--quick]``; the table goes to
-``benchmarks/results/render.md`` (``render-quick.md`` with --quick). Mitsuba is optional
+Run ``python benchmarks/render.py [--quick] [--throughput-only]``; the table goes to
+``benchmarks/results/render.md`` (``render-quick.md`` with --quick, ``render-throughput.md``
+without the Mitsuba comparison). Mitsuba is optional
 (``pip install mitsuba``): without it the comparison is skipped and the table says so.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -45,53 +48,54 @@ RESULTS = Path(__file__).parent / "results"
 # ---- throughput ------------------------------------------------------------------------------
 
 class _Recorder:
-    """Records every Embree query of the renderer (a benchmark-only wrapper)."""
+    """Records every Embree query of the renderer (a benchmark-only wrapper); the
+    renderer's threads call it concurrently, and ``list.append`` is atomic."""
 
     def __init__(self):
         self.calls = []
 
     def __enter__(self):
-        self._orig = (Geometry.embree_intersect, Geometry.embree_occluded)
+        self._orig = (Geometry.trace_hits, Geometry.trace_occluded)
         rec = self
 
-        def intersect(geo, o32, d32):
+        def hits(geo, o32, d32, t32):
             rec.calls.append(("intersect", o32.copy(), d32.copy(), None))
-            return rec._orig[0](geo, o32, d32)
+            return rec._orig[0](geo, o32, d32, t32)
 
         def occluded(geo, o32, d32, t32):
             rec.calls.append(("occluded", o32.copy(), d32.copy(), t32.copy()))
             return rec._orig[1](geo, o32, d32, t32)
 
-        Geometry.embree_intersect, Geometry.embree_occluded = intersect, occluded
+        Geometry.trace_hits, Geometry.trace_occluded = hits, occluded
         return self
 
     def __exit__(self, *exc):
-        Geometry.embree_intersect, Geometry.embree_occluded = self._orig
+        Geometry.trace_hits, Geometry.trace_occluded = self._orig
 
 
 def _raw_embree(geo, calls, threads):
-    """Trace the recorded batches with embreex's run() alone, split over ``threads``;
-    returns ``(rays, wall seconds, CPU seconds)``."""
+    """Trace the recorded calls with embreex's run() alone, as the renderer makes them:
+    ``threads`` threads, each taking the next call when done with one. Returns ``(rays,
+    wall seconds, CPU seconds)``."""
     emb = geo._embree
-    rays = 0
-    t0, c0 = time.perf_counter(), time.process_time()
-    for kind, o, d, t in calls:
-        n = o.shape[0]
-        rays += n
-        bounds = [n * k // threads for k in range(threads + 1)]
+    ticket = itertools.count()
 
-        def part(k, kind=kind, o=o, d=d, t=t, bounds=bounds):
-            lo, hi = bounds[k], bounds[k + 1]
+    def work():
+        while (k := next(ticket)) < len(calls):
+            kind, o, d, t = calls[k]
             if kind == "intersect":
-                emb.run(o[lo:hi], d[lo:hi], output=1)
+                emb.run(o, d, output=1)
             else:
-                emb.run(o[lo:hi], d[lo:hi], dists=t[lo:hi].copy(), query="OCCLUDED")
+                emb.run(o, d, dists=t, query="OCCLUDED")
 
-        workers = [threading.Thread(target=part, args=(k,)) for k in range(threads)]
-        for w in workers:
-            w.start()
-        for w in workers:
-            w.join()
+    rays = sum(c[1].shape[0] for c in calls)
+    t0, c0 = time.perf_counter(), time.process_time()
+    workers = [threading.Thread(target=work) for _ in range(threads - 1)]
+    for w in workers:
+        w.start()
+    work()
+    for w in workers:
+        w.join()
     return rays, time.perf_counter() - t0, time.process_time() - c0
 
 
@@ -265,7 +269,9 @@ def report(tp, q, quick):
               "5-7 M Embree rays/s/thread.", "",
               "## Equal-time RMSE on glass_sphere: this BDPT against Mitsuba 3's path tracer",
               ""]
-    if q.get("mitsuba") is None:
+    if q is None:
+        lines.append("Not measured in this run (`--throughput-only`).")
+    elif q.get("mitsuba") is None:
         lines.append("Mitsuba 3 is not installed (`pip install mitsuba`): comparison skipped.")
     else:
         b, m = q["bdpt"], q["mitsuba"]
@@ -290,6 +296,9 @@ def report(tp, q, quick):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--quick", action="store_true", help="small sizes, for a smoke test")
+    p.add_argument("--throughput-only", action="store_true",
+                   help="skip the Mitsuba comparison (minutes); the table goes to "
+                        "render-throughput[-quick].md")
     args = p.parse_args(argv)
     threads = default_threads()
     if args.quick:
@@ -303,13 +312,15 @@ def main(argv=None):
         tp.append(throughput("glass_sphere", **sizes, threads=1))
     if "office" in bdpt.scenes.NAMES:
         tp.append(throughput("office", **sizes, threads=threads))
-    q = quality(**qual, threads=threads)
+    q = None if args.throughput_only else quality(**qual, threads=threads)
     text = report(tp, q, args.quick)
     RESULTS.mkdir(exist_ok=True)
-    stem = "render-quick" if args.quick else "render"
+    stem = "render-throughput" if args.throughput_only else "render"
+    stem += "-quick" if args.quick else ""
     (RESULTS / f"{stem}.md").write_text(text)
-    (RESULTS / f"{stem}.json").write_text(json.dumps({"throughput": tp, "quality": q},
-                                                     indent=1))
+    if q is not None:
+        (RESULTS / f"{stem}.json").write_text(json.dumps({"throughput": tp, "quality": q},
+                                                         indent=1))
     sys.stdout.write(text)
 
 
