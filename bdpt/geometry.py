@@ -85,10 +85,11 @@ def _pool(workers: int) -> ThreadPoolExecutor:
     return pool
 
 
-def run_chunks(fn, n: int, threads: int, chunk: int):
+def run_chunks(fn, n: int, threads: int, chunk: int, first=None):
     """Call ``fn(lo, hi)`` on the consecutive chunks of ``chunk`` items of ``range(n)``,
     on up to ``threads`` threads that each take the next chunk as soon as they are done
-    with one; results in chunk order.
+    with one; results in chunk order. The calling thread is one of them, and calls
+    ``first()`` (if given) before it takes a chunk.
 
     Paths differ widely in cost (a pixel that sees the glass ball against one that sees a
     wall), so equal halves of a batch keep one thread waiting for the other; several
@@ -101,6 +102,8 @@ def run_chunks(fn, n: int, threads: int, chunk: int):
     bounds = [min(n, c * chunk) for c in range(k + 1)]
     workers = max(1, min(threads, k))
     if workers == 1:
+        if first is not None:
+            first()
         return [fn(bounds[c], bounds[c + 1]) for c in range(k)]
     out = [None] * k
     ticket = itertools.count()  # next() on a count is atomic under the GIL
@@ -112,6 +115,8 @@ def run_chunks(fn, n: int, threads: int, chunk: int):
 
     futures = [_pool(workers - 1).submit(work) for _ in range(workers - 1)]
     try:
+        if first is not None:
+            first()
         work()
     except BaseException:
         stop.append(True)

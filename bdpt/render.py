@@ -18,6 +18,7 @@ import os
 import time
 from pathlib import Path
 
+import numba
 import numpy as np
 
 import lowdisc
@@ -243,7 +244,9 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
             b = min(total, a + tracer.batch)
             first, last = a // P, (b - 1) // P
             buf = film.buffers(first, last)
-            tracer.trace(np.arange(a, b, dtype=np.int64), P, first, buf)
+            after = np.arange(b, min(total, b + tracer.batch), dtype=np.int64)
+            tracer.trace(np.arange(a, b, dtype=np.int64), P, first, buf,
+                         after if after.size else None)
             film.commit(buf, first, b // P)
             if bar is not None:
                 bar.update(b - a)
@@ -312,38 +315,58 @@ class _Tracer:
         self.bad = np.zeros(batch, np.int32)
         self.rays = 0
         self.invalid = 0
+        self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
 
-    def trace(self, ids, P, first_pass, buf):
+    def trace(self, ids, P, first_pass, buf, next_ids=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P) and add them
-        to the pass images ``buf``."""
+        to the pass images ``buf``; meanwhile the calling thread computes the sampler's
+        coordinates of ``next_ids``, the next batch, if given."""
         n = ids.size
         pixel = ids % P
         index = ids // P
-        u, E, ER, L, LR = self._prepare(pixel, index)
+        ahead, self._ahead = self._ahead, None
+        if ahead is not None and np.array_equal(ahead[0], ids):
+            u = ahead[1]
+        else:
+            u = self._samples(pixel, index)
+        E, ER, L, LR = self._views(n)
         contrib, target, bad = self.contrib[:n], self.target[:n], self.bad[:n]
 
         def part(lo, hi):
             return (self._walk(pixel, u, E, ER, L, LR, lo, hi)
                     + self._connect(pixel, E, L, lo, hi))
 
-        self.rays += sum(run_chunks(part, n, self.threads, self.chunk))
+        def look_ahead():
+            if next_ids is not None:
+                self._ahead = (next_ids, self._samples(next_ids % P, next_ids // P))
+
+        self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=look_ahead))
         self.invalid += int(bad.sum())
         accumulate(contrib, target, first_pass, index, buf)
 
     def walk(self, pixel, index):
         """The eye and light subpaths of samples (pixel, index), depth by depth; views of
         the tracer's storage, valid until the next call."""
-        u, E, ER, L, LR = self._prepare(pixel, index)
+        u = self._samples(pixel, index)
+        E, ER, L, LR = self._views(pixel.size)
         self.rays += sum(run_chunks(lambda lo, hi: self._walk(pixel, u, E, ER, L, LR, lo, hi),
                                     pixel.size, self.threads, self.chunk))
         return E, L
 
-    def _prepare(self, pixel, index):
-        """The sampler's coordinates and views of the subpath storage for ``pixel.size``
-        samples."""
-        n = pixel.size
-        u = np.ascontiguousarray(self.sampler.samples(pixel, index, self.dims))
-        return (u, Walk(*(a[:n] for a in self.E)), RayState(*(a[:n] for a in self.ER)),
+    def _samples(self, pixel, index):
+        """The sampler's coordinates, computed on the calling thread alone: as a parallel
+        kernel its idle threads would spin, taking a core from the render's own threads,
+        while it can instead overlap the walks of the batch before (:meth:`trace`)."""
+        before = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            return np.ascontiguousarray(self.sampler.samples(pixel, index, self.dims))
+        finally:
+            numba.set_num_threads(before)
+
+    def _views(self, n):
+        """Views of the subpath storage for ``n`` samples."""
+        return (Walk(*(a[:n] for a in self.E)), RayState(*(a[:n] for a in self.ER)),
                 Walk(*(a[:n] for a in self.L)), RayState(*(a[:n] for a in self.LR)))
 
     def _walk(self, pixel, u, E, ER, L, LR, lo, hi):
