@@ -17,11 +17,15 @@ resolution, and every output is clamped to ``1 - 2**-53`` so that no value round
 Row-by-row generation keeps, for every dimension, the digits of the current index and
 the integer ``N``, and updates them incrementally — no division by a variable base in
 the inner loop. The lowest ``L`` digits are folded into one block table
-``NL[x] = sum_{k<L} sigma_k(x_k) b^(K-1-k)`` of ``B = b^L`` entries (``B`` about 2048,
+``NL[x] = sum_{k<L} sigma_k(x_k) b^(K-1-k)`` of ``B = b^L`` entries (``B`` up to 8192,
 or ``b`` for large bases), so that ``N = NL[i mod B] + NH`` where the high part ``NH``
 changes only once every ``B`` indices: the amortised cost per coordinate is one table
 load, one integer add and one float multiply-add. Dimensions whose tables would exceed
 the memory budget (thousands of large bases) update digit 0 directly instead.
+
+Output is produced in tiles of 64 rows: each dimension's column of the tile is a run of
+its table (a vectorised loop), and the tile is then written out row by row, so that both
+the table reads and the output writes are sequential.
 
 Digit permutation modes (per dimension): 0 none, 1 a table (Faure's or a user's),
 2 a keyed pseudo-random permutation per digit position (Kensler's hash, no memory),
@@ -41,7 +45,12 @@ ONE_MINUS_EPS = 1.0 - 2.0**-53
 MODE_NONE, MODE_TABLE, MODE_HASHED, MODE_FAURE = 0, 1, 2, 3
 _MAX_DIGITS = 64
 _CHUNK = 2048
-_TILE = 64  # rows computed column-wise before being written row-major
+# Rows and columns of a tile: computed column by column (contiguous table runs), then
+# written row by row (contiguous output rows). Tile rows are padded to an odd number of
+# cache lines so that reading down a tile column spreads over every L1 set.
+_TILE = 64
+_TILE_PAD = 8
+_GROUP = 256
 
 
 def digit_split(base: int) -> tuple[int, float]:
@@ -165,6 +174,19 @@ def radical_inverse_points(idx, b, K, inv_bk, mode, table, key):
     return out
 
 
+@jit(inline="always")
+def _digit_row(mode, b, k, dim, key, table, off, scratch, w, row):
+    """``row[a] = sigma_k(a) * w`` for every digit ``a`` (a hashed permutation's key is
+    derived once for the whole row)."""
+    if mode == MODE_HASHED:
+        hk = hash3(key, dim, k)
+        for a in range(b):
+            row[a] = permute(a, b, hk) * w
+    else:
+        for a in range(b):
+            row[a] = _sigma(mode, b, a, k, dim, key, table, off, scratch) * w
+
+
 @jit(parallel=True)
 def block_tables(dims, bases, ks, ls, toffs, modes, offs, table, key, size):
     """The block tables NL of every dimension with ``ls[j] > 0``, concatenated.
@@ -185,17 +207,17 @@ def block_tables(dims, bases, ks, ls, toffs, modes, offs, table, key, size):
         for _ in range(K - L):
             w *= b
         # Position L-1 first: its weight is b^(K-L).
-        for a in range(b):
-            nl[o + a] = _sigma(modes[j], b, a, L - 1, dims[j], key, table, offs[j], scratch) * w
+        _digit_row(modes[j], b, L - 1, dims[j], key, table, offs[j], scratch, w, nl[o:o + b])
         length = b
+        row = np.empty(b)
         for k in range(L - 2, -1, -1):
             w *= b
+            _digit_row(modes[j], b, k, dims[j], key, table, offs[j], scratch, w, row)
             # new[a + b x'] = P_k[a] + old[x'], filled from the top so old stays intact.
             for x in range(length - 1, -1, -1):
                 base_val = nl[o + x]
                 for a in range(b - 1, -1, -1):
-                    nl[o + a + b * x] = base_val + _sigma(modes[j], b, a, k, dims[j], key,
-                                                          table, offs[j], scratch) * w
+                    nl[o + a + b * x] = base_val + row[a]
             length *= b
     return nl
 
@@ -265,44 +287,59 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
             cur[j] = toffs[j] + pos[j]
             end[j] = toffs[j] + blk[j]
             hi[j] = num[j]
-        tile = np.empty((nb, _TILE))
+        tile = np.empty((min(nb, _GROUP), _TILE + _TILE_PAD))
         for t0 in range(r0, r1, _TILE):
             m = min(_TILE, r1 - t0)
-            # Block dimensions column by column into the tile: within a block the values
-            # are a contiguous run of the table plus a constant, a loop that vectorises.
-            for j in range(nb):
-                t = cur[j]
-                if t + m < end[j]:
-                    h = hi[j]
-                    tl = tails[j]
-                    iv = inv_bk[j]
-                    for k in range(m):
-                        tile[j, k] = min(((nl[t + k] + h) + tl) * iv, ONE_MINUS_EPS)
-                    cur[j] = t + m
-                    continue
-                for k in range(m):
-                    tile[j, k] = min(((nl[t] + hi[j]) + tails[j]) * inv_bk[j], ONE_MINUS_EPS)
-                    t += 1
-                    if t == end[j]:
-                        # Advancing past the chunk's last row is harmless: state is dropped.
-                        t = toffs[j]
-                        _carry(j, ls[j], bases[j], ks[j], modes[j], dims[j], key, table,
-                               offs[j], dig, pd, num, qs, tails, w0, scratch)
-                        hi[j] = num[j]
-                cur[j] = t
-            # Transpose into the output eight columns at a time, so the tile rows being
-            # read stay in L1 while each output row receives a whole cache line.
-            for j0 in range(0, nb, 8):
-                j1 = min(nb, j0 + 8)
-                for k in range(m):
-                    for j in range(j0, j1):
-                        out[t0 + k, col0 + j] = tile[j, k]
+            for j0 in range(0, nb, _GROUP):
+                g = min(_GROUP, nb - j0)
+                for jj in range(g):
+                    j = j0 + jj
+                    t = cur[j]
+                    k = 0
+                    while k < m:
+                        # Up to the end of the block the values are a run of the table plus
+                        # a constant: a loop that vectorises. Its indices are unsigned so
+                        # that Numba emits no negative-index wraparound, which would turn
+                        # the contiguous loads into gathers.
+                        seg = min(m - k, end[j] - t)
+                        h = hi[j]
+                        tl = tails[j]
+                        iv = inv_bk[j]
+                        ut = np.uint64(t)
+                        uk = np.uint64(k)
+                        ujj = np.uint64(jj)
+                        for i in range(np.uint64(seg)):
+                            tile[ujj, uk + i] = min(((nl[ut + i] + h) + tl) * iv, ONE_MINUS_EPS)
+                        k += seg
+                        t += seg
+                        if t == end[j]:
+                            # Advancing past the chunk's last row is harmless: the state
+                            # is dropped with the chunk.
+                            t = toffs[j]
+                            _carry(j, ls[j], bases[j], ks[j], modes[j], dims[j], key, table,
+                                   offs[j], dig, pd, num, qs, tails, w0, scratch)
+                            hi[j] = num[j]
+                    cur[j] = t
+                _put_rows(tile, g, m, out, t0, col0 + j0)
+            if nb == d and hammersley_n == 0:
+                continue
             for k in range(m):
                 r = t0 + k
                 if hammersley_n > 0:
                     out[r, 0] = (start + r) / hammersley_n
                 _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims,
                               key, key0, dig, pd, num, qs, tails, w0, d0, p0, scratch)
+
+
+@jit
+def _put_rows(tile, g, m, out, t0, c0):
+    """``out[t0 + k, c0 + j] = tile[j, k]`` for ``j < g``, ``k < m``, one output row at a
+    time (sequential writes; unsigned indices, so no wraparound checks)."""
+    uc = np.uint64(c0)
+    for k in range(np.uint64(m)):
+        r = np.uint64(t0) + k
+        for j in range(np.uint64(g)):
+            out[r, uc + j] = tile[j, k]
 
 
 @jit(inline="always")

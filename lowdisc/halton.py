@@ -40,7 +40,7 @@ _MAX_INDEX = 2**63
 # the first 2,000 dimensions); later bases evaluate the recursion per digit instead.
 _FAURE_TABLE_BUDGET = 1 << 24
 # Block tables of the lowest digits (see lowdisc._radical): entries per table, and in all.
-_BLOCK_TARGET = 2048
+_BLOCK_TARGET = 8192
 _BLOCK_BUDGET = 1 << 23
 
 
@@ -94,7 +94,7 @@ def _check_common(n, d, scramble, seed, *, start=0, d_name="d", check_size=True)
 def _block_digits(bases: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, int]:
     """How many low digits each dimension folds into its block table, and the offsets.
 
-    Blocks of about 2048 entries (never more than ``n``, so short runs build small
+    Blocks of up to 8192 entries (never more than ``n``, so short runs build small
     tables) or of ``b`` entries for larger bases; dimensions past the table budget
     get none.
     """

@@ -7,7 +7,16 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.stats import qmc
 
-from lowdisc import MAX_DIMENSION, SCRAMBLES, Halton, halton, hammersley, primes, radical_inverse
+from lowdisc import (
+    MAX_DIMENSION,
+    SCRAMBLES,
+    Halton,
+    faure_permutation,
+    halton,
+    hammersley,
+    primes,
+    radical_inverse,
+)
 from lowdisc.testing import assert_in_unit_cube, assert_net, assert_stratified
 
 SCRAMBLE_SEEDS = [(None, None), ("faure", None), ("random", 7)]
@@ -35,6 +44,21 @@ def test_columns_are_radical_inverses_in_prime_bases():
     x = halton(300, 30, start=1000)
     for j, b in enumerate(primes(30)):
         np.testing.assert_array_equal(x[:, j], radical_inverse(idx, int(b)))
+
+
+@pytest.mark.parametrize("scramble", [None, "faure"])
+def test_long_runs_equal_pointwise_radical_inverses(scramble):
+    # 20,000 rows from an odd start cross the block tables (8192 entries in base 2, b**2
+    # for bases 47..89, b beyond) and the 64-row tiles at every offset; each column must
+    # equal the point-by-point radical inverse bit for bit. A second, shorter run in 300
+    # dimensions is generated in two groups of tile columns.
+    for n, d, start in ((20000, 40, 12345), (700, 300, 98765)):
+        x = halton(n, d, start=start, scramble=scramble)
+        idx = np.arange(start, start + n)
+        for j, b in enumerate(primes(d).tolist()):
+            perm = faure_permutation(b) if scramble else None
+            np.testing.assert_array_equal(x[:, j], radical_inverse(idx, b, perm),
+                                          err_msg=f"{b=}")
 
 
 @pytest.mark.parametrize("scramble, seed", SCRAMBLE_SEEDS)
@@ -109,7 +133,6 @@ def test_high_dimensions_use_every_base():
     d = MAX_DIMENSION
     x = halton(3, d, scramble="faure")
     # Point 1 has the single digit 1: Faure's sigma_b(1) / b in every base.
-    from lowdisc import faure_permutation
 
     expected = [faure_permutation(int(b))[1] / b for b in primes(d)[[0, 1, 999, 4999, d - 1]]]
     np.testing.assert_allclose(x[1, [0, 1, 999, 4999, d - 1]], expected, rtol=1e-15)
