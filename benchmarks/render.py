@@ -2,12 +2,13 @@
 second, and equal-time RMSE against Mitsuba 3's path tracer on ``glass_sphere``.
 
 Throughput. A render is repeated with every Embree query recorded (the same seed gives
-the same rays); the recorded calls are then made again by embreex alone, on as many
-threads as the renderer used, each thread taking the next call when done with one (as the
-renderer's threads take its chunks) — the ceiling the renderer could reach if everything
-but ray casting were free. The ratio of the renderer's rays per second to that ceiling is
-the share of the renderer's time spent in Embree. Samples per second count one eye and one light
-subpath with all their connections per sample.
+the same rays); the recorded rays are then traced again by embreex alone, in calls of
+2048 rays on as many threads as the renderer used, each thread taking the next call when
+done with one — the ceiling the renderer could reach if everything but ray casting were
+free (and the same ceiling however the renderer cuts its calls). The ratio of the
+renderer's rays per second to that ceiling is the share of the renderer's time spent in
+Embree. Samples per second count one eye and one light subpath with all their connections
+per sample.
 
 Quality. A master image (BDPT, many samples, as independent replications so its own
 per-pixel variance is known) is the reference; each renderer gets the same wall-clock
@@ -73,16 +74,31 @@ class _Recorder:
         Geometry.trace_hits, Geometry.trace_occluded = self._orig
 
 
+_RAW_CALL = 2048  # rays per embreex call of the ceiling: large enough, cache-friendly
+
+
 def _raw_embree(geo, calls, threads):
-    """Trace the recorded calls with embreex's run() alone, as the renderer makes them:
-    ``threads`` threads, each taking the next call when done with one. Returns ``(rays,
-    wall seconds, CPU seconds)``."""
+    """Trace the recorded rays with embreex's run() alone: each kind's rays in recording
+    order, in calls of ``_RAW_CALL`` rays, on ``threads`` threads that each take the next
+    call when done with one (however the renderer happened to cut its calls, so the
+    ceiling is the same for every version of it). Returns ``(rays, wall seconds, CPU
+    seconds)``."""
     emb = geo._embree
+    work_list = []
+    for kind in ("intersect", "occluded"):
+        mine = [c for c in calls if c[0] == kind]
+        if not mine:
+            continue
+        o, d = (np.ascontiguousarray(np.concatenate([c[k] for c in mine])) for k in (1, 2))
+        t = np.concatenate([c[3] for c in mine]) if kind == "occluded" else None
+        work_list += [(kind, o[a:a + _RAW_CALL], d[a:a + _RAW_CALL],
+                       None if t is None else t[a:a + _RAW_CALL])
+                      for a in range(0, o.shape[0], _RAW_CALL)]
     ticket = itertools.count()
 
     def work():
-        while (k := next(ticket)) < len(calls):
-            kind, o, d, t = calls[k]
+        while (k := next(ticket)) < len(work_list):
+            kind, o, d, t = work_list[k]
             if kind == "intersect":
                 emb.run(o, d, output=1)
             else:
