@@ -336,10 +336,23 @@ def _put_rows(tile, g, m, out, t0, c0):
     """``out[t0 + k, c0 + j] = tile[j, k]`` for ``j < g``, ``k < m``, one output row at a
     time (sequential writes; unsigned indices, so no wraparound checks)."""
     uc = np.uint64(c0)
-    for k in range(np.uint64(m)):
-        r = np.uint64(t0) + k
-        for j in range(np.uint64(g)):
-            out[r, uc + j] = tile[j, k]
+    ug = np.uint64(g)
+    um = np.uint64(m)
+    k = np.uint64(0)
+    if g < 8:
+        # Short rows: four at a time, so the loop overhead is paid once per four rows.
+        while k + np.uint64(4) <= um:
+            r = np.uint64(t0) + k
+            for j in range(ug):
+                out[r, uc + j] = tile[j, k]
+                out[r + np.uint64(1), uc + j] = tile[j, k + np.uint64(1)]
+                out[r + np.uint64(2), uc + j] = tile[j, k + np.uint64(2)]
+                out[r + np.uint64(3), uc + j] = tile[j, k + np.uint64(3)]
+            k += np.uint64(4)
+    for kk in range(k, um):
+        r = np.uint64(t0) + kk
+        for j in range(ug):
+            out[r, uc + j] = tile[j, kk]
 
 
 @jit(inline="always")
