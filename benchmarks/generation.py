@@ -29,10 +29,13 @@ def generators(n: int, d: int, workers: int):
     """name -> (callable, honours_workers) for one size; each returns an (n, d) array."""
     # n = 2**m: any odd Korobov multiplier gives a vector coprime to n.
     zvec = lowdisc.korobov_vector(n, d, 2 * (n // 5) + 1)
-    # Ours fill a preallocated array (out=), like the floor; "fresh" rows allocate a new
-    # array per call, paying the page faults that numpy's and scipy's calls pay too.
-    buf = np.empty((n, d))
+    # Ours fill a preallocated array (out=), the same one the floor fills: how a large
+    # array's pages are backed (huge pages or not) moves these timings by up to 2x, so
+    # both sides must write the same memory. "fresh" rows allocate a new array per call,
+    # paying the page faults that numpy's and scipy's calls pay too.
     out = np.empty((n, d))
+    buf = out
+    rng = np.random.default_rng(1)
     m = int(np.log2(n))
     gens = {
         "lowdisc halton": (lambda: lowdisc.halton(n, d, out=out), True),
@@ -49,6 +52,8 @@ def generators(n: int, d: int, workers: int):
         "qmcpy Halton": (lambda: _qmcpy("Halton", n, d), False),
         "qmcpy Lattice": (lambda: _qmcpy("Lattice", n, d), False),
         "numpy fill (floor)": (lambda: buf.fill(0.5), False),
+        # Not a target: what drawing pseudo-random points into the same array costs.
+        "numpy Generator.random (out=)": (lambda: rng.random(out=buf), False),
         "numpy full (fresh floor)": (lambda: np.full((n, d), 0.5), False),
     }
     return gens
