@@ -239,19 +239,31 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
 
         bar = tqdm(total=total, unit="sample", unit_scale=True, desc=f"bdpt {scene.name}",
                    mininterval=0.5)
+    pending = []  # a traced batch not yet in the film: (batch, first, last, passes done)
+
+    def settle():
+        # batches enter the film one after the other, each after the one before, as the
+        # image of a pass a batch leaves unfinished is where the next one starts from
+        if pending:
+            done, first, last, complete = pending.pop()
+            buf = film.buffers(first, last)
+            tracer.accumulate(done, first, buf)
+            film.commit(buf, first, complete)
+
     try:
         for a in range(0, total, tracer.batch):
             b = min(total, a + tracer.batch)
-            first, last = a // P, (b - 1) // P
-            buf = film.buffers(first, last)
             after = np.arange(b, min(total, b + tracer.batch), dtype=np.int64)
-            tracer.trace(np.arange(a, b, dtype=np.int64), P, first, buf,
-                         after if after.size else None)
-            film.commit(buf, first, b // P)
+            # the batch before enters the film on this thread while the others trace
+            done = tracer.trace(np.arange(a, b, dtype=np.int64), P,
+                                after if after.size else None, before=settle)
+            pending.append((done, a // P, (b - 1) // P, b // P))
             if bar is not None:
                 bar.update(b - a)
+        settle()
     except KeyboardInterrupt:
         interrupted = True
+        settle()  # a batch fully traced still counts
     finally:
         if bar is not None:
             bar.close()
@@ -279,9 +291,11 @@ class _Tracer:
     Embree call per depth for its eye and light rays), then connected (one occlusion call),
     all on one thread, so the chunk's storage stays in that core's caches and no thread
     waits for the other between depths. Every ray buffer is written in float32 by the
-    kernels themselves, in a region of its own per chunk. Only the sampler (a parallel
-    kernel itself) and the accumulation into the film (serial, so that contributions are
-    added in the same order whatever the thread count) run on the batch as a whole.
+    kernels themselves, in a region of its own per chunk. The calling thread also
+    computes the sampler's coordinates of the next batch and adds the batch before to the
+    film (serially, so that contributions are added in the same order whatever the thread
+    count) while the other threads trace: the batches' results alternate between two
+    sets of storage.
     """
 
     def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch,
@@ -302,8 +316,10 @@ class _Tracer:
         self.E, self.ER = allocate(batch, self.max_eye)
         self.L, self.LR = allocate(batch, max(self.max_light, 1))
         S = self.slots
-        self.contrib = np.zeros((batch, S, 3))
-        self.target = np.zeros((batch, S), np.int32)
+        # two sets: one being traced, one (the batch before) being added to the film
+        self.results = [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
+                         np.zeros(batch, np.int32)) for _ in range(2)]
+        self._turn = 0
         self.need = np.zeros((batch, S), np.bool_)
         self.so32 = np.zeros((batch * S, 3), np.float32)
         self.sd32 = np.zeros((batch * S, 3), np.float32)
@@ -312,15 +328,17 @@ class _Tracer:
         self.o32 = np.zeros((2 * batch, 3), np.float32)
         self.d32 = np.zeros((2 * batch, 3), np.float32)
         self.tf32 = np.zeros(2 * batch, np.float32)
-        self.bad = np.zeros(batch, np.int32)
         self.rays = 0
         self.invalid = 0
         self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
 
-    def trace(self, ids, P, first_pass, buf, next_ids=None):
-        """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P) and add them
-        to the pass images ``buf``; meanwhile the calling thread computes the sampler's
-        coordinates of ``next_ids``, the next batch, if given."""
+    def trace(self, ids, P, next_ids=None, before=None):
+        """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns
+        what :meth:`accumulate` adds to the film, valid until the call after next.
+
+        Meanwhile the calling thread calls ``before()`` if given, then computes the
+        sampler's coordinates of ``next_ids``, the next batch, if given.
+        """
         n = ids.size
         pixel = ids % P
         index = ids // P
@@ -330,18 +348,28 @@ class _Tracer:
         else:
             u = self._samples(pixel, index)
         E, ER, L, LR = self._views(n)
-        contrib, target, bad = self.contrib[:n], self.target[:n], self.bad[:n]
+        contrib, target, bad = (a[:n] for a in self.results[self._turn])
+        self._turn ^= 1
 
         def part(lo, hi):
             return (self._walk(pixel, u, E, ER, L, LR, lo, hi)
-                    + self._connect(pixel, E, L, lo, hi))
+                    + self._connect(pixel, E, L, lo, hi, contrib, target, bad))
 
-        def look_ahead():
+        def first():
+            if before is not None:
+                before()
             if next_ids is not None:
                 self._ahead = (next_ids, self._samples(next_ids % P, next_ids // P))
 
-        self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=look_ahead))
+        self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=first))
         self.invalid += int(bad.sum())
+        return contrib, target, index
+
+    @staticmethod
+    def accumulate(done, first_pass, buf):
+        """Add a batch :meth:`trace` returned to the pass images ``buf`` (passes from
+        ``first_pass`` on)."""
+        contrib, target, index = done
         accumulate(contrib, target, first_pass, index, buf)
 
     def walk(self, pixel, index):
@@ -389,16 +417,15 @@ class _Tracer:
             if m > ne:
                 extend(G, cam, u, rows, tfar, prim, bu, bv, L, LR, False, ml, ne, m)
 
-    def _connect(self, pixel, E, L, lo, hi):
+    def _connect(self, pixel, E, L, lo, hi, contrib, target, bad):
         """Every strategy of paths ``lo .. hi`` and their shadow rays; returns the number
         of rays traced."""
         S = self.slots
         a, b = lo * S, hi * S  # this chunk's region: up to one shadow ray a slot
         o32, d32, t32 = self.so32[a:b], self.sd32[a:b], self.st32[a:b]
         m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, pixel,
-                    E, L, lo, hi, self.contrib, self.target, self.need, o32, d32, t32,
-                    self.bad)
+                    E, L, lo, hi, contrib, target, self.need, o32, d32, t32, bad)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
-            drop_blocked(self.need, occluded, lo, hi, self.target)
+            drop_blocked(self.need, occluded, lo, hi, target)
         return m

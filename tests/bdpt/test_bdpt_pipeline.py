@@ -106,7 +106,7 @@ def test_chunks_and_threads_leave_a_batch_unchanged():
     for threads, chunk in ((1, 1500), (2, 97), (2, 1024)):
         tr = _tracer("glass_sphere", n, threads=threads, chunk=chunk)
         buf = np.zeros((2, 32 * 32, 3))
-        tr.trace(pixel_ids, 32 * 32, 0, buf)
+        tr.accumulate(tr.trace(pixel_ids, 32 * 32), 0, buf)
         bufs.append(buf)
         rays.append((tr.rays, tr.invalid))
     for b, r in zip(bufs[1:], rays[1:], strict=True):

@@ -111,8 +111,10 @@ class _Interrupting(lowdisc.samplers.Sampler):
 
 
 def test_interrupted_render_keeps_the_complete_passes():
-    """Interrupted in its 6th batch of 50 samples (64 pixels, so after pass 3 of 8 is
-    complete), the render returns the first 3 passes: exactly the image of spp=3."""
+    """Interrupted at the sampler's 6th call (batches of 50 samples; the coordinates of
+    batch 6 are computed while batch 5 is traced, so 4 or 5 batches are done: 64 pixels,
+    pass 3 of 8 complete either way), the render returns the first 3 passes: exactly the
+    image of spp=3."""
     smp = _Interrupting(spp=8, seed=4, at=6)
     r = bdpt.render("furnace", sampler=smp, width=8, height=8, kmax=2, batch_size=50)
     assert r.interrupted and r.spp_done == 250 // 64 == 3 and r.spp == 8
