@@ -5,10 +5,9 @@ batches of consecutive samples. For each batch: the sampler's coordinates
 (:mod:`bdpt.dimensions`); then, chunk by chunk on the render's threads, the eye and light
 subpaths depth by depth with one Embree call per depth (:mod:`bdpt.subpaths`) and every
 connection strategy with one occlusion query (:mod:`bdpt.connect`); and the accumulation
-into the film (:mod:`bdpt.film`). Every
-random decision is a coordinate of the sampler, and every kernel computes a path from its
-own coordinates alone, so the same seed and settings give the same image bit for bit,
-whatever the thread count or batch size.
+into the film (:mod:`bdpt.film`). Every random decision is a coordinate of the sampler,
+and every kernel computes a path from its own coordinates alone, so the same seed and
+settings give the same image bit for bit, whatever the thread count or batch size.
 """
 
 from __future__ import annotations
@@ -33,8 +32,8 @@ from .subpaths import RayState, Walk, allocate, extend, gather_rays, start
 
 __all__ = ["RenderResult", "render"]
 
-_DEFAULT_BATCH = 1 << 13  # 8192 samples: a batch's connection data stays near the caches
-_CHUNK = 1 << 10  # samples a thread takes at a time: 8 chunks a batch balance two threads
+_DEFAULT_BATCH = 1 << 13  # 8192 samples (33 MiB of storage at kmax = 6)
+_CHUNK = 1 << 10  # samples a thread takes at a time: 8 chunks a batch even out two threads
 
 
 @dataclasses.dataclass
