@@ -23,7 +23,7 @@ changes only once every ``B`` indices: the amortised cost per coordinate is one 
 load, one integer add and one float multiply-add. Dimensions whose tables would exceed
 the memory budget (thousands of large bases) update digit 0 directly instead.
 
-Output is produced in tiles of 64 rows: each dimension's column of the tile is a run of
+Output is produced in tiles of 64 to 512 rows: each dimension's column of the tile is a run of
 its table (a vectorised loop), and the tile is then written out row by row, so that both
 the table reads and the output writes are sequential.
 
@@ -45,10 +45,11 @@ ONE_MINUS_EPS = 1.0 - 2.0**-53
 MODE_NONE, MODE_TABLE, MODE_HASHED, MODE_FAURE = 0, 1, 2, 3
 _MAX_DIGITS = 64
 _CHUNK = 2048
-# Rows and columns of a tile: computed column by column (contiguous table runs), then
-# written row by row (contiguous output rows). Tile rows are padded to an odd number of
-# cache lines so that reading down a tile column spreads over every L1 set.
-_TILE = 64
+# A tile is computed column by column (contiguous table runs), then written row by row
+# (contiguous output rows). It has up to _GROUP columns and 64..512 rows, about 32k
+# entries; its rows are padded to an odd number of cache lines so that reading down a
+# column spreads over every L1 set.
+_TILE_ENTRIES = 32768
 _TILE_PAD = 8
 _GROUP = 256
 
@@ -287,9 +288,10 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
             cur[j] = toffs[j] + pos[j]
             end[j] = toffs[j] + blk[j]
             hi[j] = num[j]
-        tile = np.empty((min(nb, _GROUP), _TILE + _TILE_PAD))
-        for t0 in range(r0, r1, _TILE):
-            m = min(_TILE, r1 - t0)
+        rows_t = _tile_rows(nb)
+        tile = np.empty((min(nb, _GROUP), rows_t + _TILE_PAD))
+        for t0 in range(r0, r1, rows_t):
+            m = min(rows_t, r1 - t0)
             for j0 in range(0, nb, _GROUP):
                 g = min(_GROUP, nb - j0)
                 for jj in range(g):
@@ -329,6 +331,16 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
                     out[r, 0] = (start + r) / hammersley_n
                 _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims,
                               key, key0, dig, pd, num, qs, tails, w0, d0, p0, scratch)
+
+
+@jit(inline="always")
+def _tile_rows(nb):
+    """Rows per tile for ``nb`` columns: a power of two from 64 to 512 (long runs per
+    column for few columns; a tile that stays in L2 for many)."""
+    t = 512
+    while t > 64 and t * nb > _TILE_ENTRIES:
+        t //= 2
+    return t
 
 
 @jit
