@@ -28,7 +28,7 @@ from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, default_threads, run_chunks
 from .scene import Scene, load_scene
-from .subpaths import RayState, Walk, allocate, extend, gather_rays, start
+from .subpaths import RayState, Walk, allocate, gather_rays, start, step
 
 __all__ = ["RenderResult", "render"]
 
@@ -404,17 +404,14 @@ class _Tracer:
         # this chunk's region of the ray buffers: up to one eye and one light ray a path
         a, b = 2 * lo, 2 * hi
         rows, o32, d32, tf32 = self.rows[a:b], self.o32[a:b], self.d32[a:b], self.tf32[a:b]
+        ne, m = gather_rays(ER, LR, lo, hi, rows, o32, d32, tf32)
         rays = 0
-        while True:
-            ne, m = gather_rays(ER, LR, lo, hi, rows, o32, d32, tf32)
-            if m == 0:
-                return rays
+        while m:
             rays += m
             tfar, prim, bu, bv = self.geo.trace_hits(o32[:m], d32[:m], tf32[:m])
-            if ne:
-                extend(G, cam, u, rows, tfar, prim, bu, bv, E, ER, True, me, 0, ne)
-            if m > ne:
-                extend(G, cam, u, rows, tfar, prim, bu, bv, L, LR, False, ml, ne, m)
+            ne, m = step(G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR, me, ml, lo,
+                         hi, o32, d32, tf32)
+        return rays
 
     def _connect(self, pixel, E, L, lo, hi, contrib, target, bad):
         """Every strategy of paths ``lo .. hi`` and their shadow rays; returns the number

@@ -277,6 +277,21 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
 
 
 @jit
+def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max_eye,
+         max_light, lo, hi, o32, d32, tfar32):
+    """One depth of subpaths ``lo .. hi``: Embree's answers for their rays (``rows[:ne]``
+    eye, ``rows[ne:m]`` light) become vertices (:func:`extend`), then the next rays are
+    packed (:func:`gather_rays`, into the same buffers); returns the next ``(ne, m)``.
+
+    One kernel call per depth where three would do: every call from Python unpacks its
+    dozens of arrays holding the GIL, which the other render threads then wait for.
+    """
+    extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, E, ER, True, max_eye, 0, ne)
+    extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR, False, max_light, ne, m)
+    return gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32)
+
+
+@jit
 def gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32):
     """Pack the active eye rays of subpaths ``lo .. hi``, then their active light rays,
     as float32 for Embree, each with ``tfar32`` = 1e37 (the start value embreex uses by
