@@ -49,11 +49,13 @@ RESULTS = Path(__file__).parent / "results"
 # ---- throughput ------------------------------------------------------------------------------
 
 class _Recorder:
-    """Records every Embree query of the renderer (a benchmark-only wrapper); the
-    renderer's threads call it concurrently, and ``list.append`` is atomic."""
+    """Records every Embree query of the renderer and the CPU time of the query itself
+    (a benchmark-only wrapper); the renderer's threads call it concurrently, and
+    ``list.append`` is atomic."""
 
     def __init__(self):
         self.calls = []
+        self.cpu = []
 
     def __enter__(self):
         self._orig = (Geometry.trace_hits, Geometry.trace_occluded)
@@ -61,11 +63,17 @@ class _Recorder:
 
         def hits(geo, o32, d32, t32):
             rec.calls.append(("intersect", o32.copy(), d32.copy(), None))
-            return rec._orig[0](geo, o32, d32, t32)
+            c0 = time.thread_time()
+            out = rec._orig[0](geo, o32, d32, t32)
+            rec.cpu.append(time.thread_time() - c0)
+            return out
 
         def occluded(geo, o32, d32, t32):
             rec.calls.append(("occluded", o32.copy(), d32.copy(), t32.copy()))
-            return rec._orig[1](geo, o32, d32, t32)
+            c0 = time.thread_time()
+            out = rec._orig[1](geo, o32, d32, t32)
+            rec.cpu.append(time.thread_time() - c0)
+            return out
 
         Geometry.trace_hits, Geometry.trace_occluded = hits, occluded
         return self
@@ -151,6 +159,8 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
         "samples_per_s_per_core": samples / best.seconds / threads,
         "cpu_samples_per_s": samples / cpu_render,
         "rays_per_sample": best.rays / samples,
+        # Embree's CPU seconds inside the recorded render over a timed render's
+        "embree_cpu_share": sum(rec.cpu) / cpu_render,
     }
 
 
@@ -267,21 +277,28 @@ def report(tp, q, quick):
              f"{' --quick' if quick else ''}`.", "",
              "## Ray throughput: the renderer against raw embreex on the same rays", "",
              "| scene | size | spp | kmax | LT | threads | rays/sample | renderer Mrays/s "
-             "| raw embreex Mrays/s | ratio (target >= 0.50) | CPU-time ratio | k samples/s "
-             "| k samples/s/core (target >= 80) | k samples per CPU-second |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| raw embreex Mrays/s | ratio (target >= 0.50) | CPU-time ratio | Embree's share "
+             "of the renderer's CPU | k samples/s | k samples/s/core (target >= 80) "
+             "| k samples per CPU-second |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in tp:
         lines.append(
             f"| {t['scene']} | {t['resolution']} | {t['spp']} | {t['kmax']} | "
             f"{'on' if t['light_tracing'] else 'off'} | {t['threads']} | "
             f"{t['rays_per_sample']:.1f} | {t['rays_per_s'] / 1e6:.2f} | "
             f"{t['raw_rays_per_s'] / 1e6:.2f} | {t['ratio']:.2f} | {t['cpu_ratio']:.2f} | "
+            f"{t['embree_cpu_share']:.0%} | "
             f"{t['samples_per_s'] / 1e3:.0f} | {t['samples_per_s_per_core'] / 1e3:.0f} | "
             f"{t['cpu_samples_per_s'] / 1e3:.0f} |")
-    lines += ["", "Wall-clock numbers are the best of four alternating runs of each; the CPU-time"
-              " ratio (Embree's CPU seconds over the renderer's, same rays) and the samples per "
-              "CPU-second barely depend on other work sharing the machine. The k samples/s/core "
-              "target is half of the 0.16 M samples/s/core the issue derives for kmax = 6 from "
+    lines += ["", "Raw embreex traces the renderer's rays alone, in calls of 2048 rays on the "
+              "same number of threads (each thread taking the next call). Wall-clock numbers "
+              "are the best of four alternating runs of each; the CPU-time ratio (raw embreex's "
+              "CPU seconds over the renderer's, same rays) and the samples per CPU-second depend"
+              " less on other work sharing the machine. Embree's share of the renderer's CPU is "
+              "the CPU time of the renderer's own Embree calls; it is above the CPU-time ratio "
+              "by as much as Embree runs slower among the renderer's kernels than alone. The "
+              "k samples/s/core target is half of the 0.16 M samples/s/core the issue derives "
+              "for kmax = 6 from "
               "5-7 M Embree rays/s/thread.", "",
               "## Equal-time RMSE on glass_sphere: this BDPT against Mitsuba 3's path tracer",
               ""]
