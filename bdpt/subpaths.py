@@ -54,7 +54,7 @@ from .camera import (
     camera_tuple,
 )
 from .dimensions import eye_pair, light_pair
-from .geometry import offset_origin, ray_sphere, sphere_point
+from .geometry import EMBREEX_TFAR, offset_origin, ray_sphere, sphere_point
 from .lights import (
     emission_pdf,
     emission_sample,
@@ -294,8 +294,8 @@ def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max
 @jit
 def gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32):
     """Pack the active eye rays of subpaths ``lo .. hi``, then their active light rays,
-    as float32 for Embree, each with ``tfar32`` = 1e37 (the start value embreex uses by
-    itself, see :meth:`~bdpt.geometry.Geometry.trace_hits`).
+    as float32 for Embree, each with ``tfar32`` = :data:`~bdpt.geometry.EMBREEX_TFAR` (the
+    start value embreex uses by itself, see :meth:`~bdpt.geometry.Geometry.trace_hits`).
 
     Returns ``(ne, m)``: ``rows[:ne]`` are eye subpaths, ``rows[ne:m]`` light subpaths.
     """
@@ -311,6 +311,6 @@ def _pack(act, o, d, lo, hi, rows, o32, d32, tfar32, m):
             for a in range(3):
                 o32[m, a] = o[i, a]
                 d32[m, a] = d[i, a]
-            tfar32[m] = np.float32(1e37)
+            tfar32[m] = EMBREEX_TFAR
             m += 1
     return m
