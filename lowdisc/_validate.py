@@ -111,6 +111,10 @@ def as_points(x, name: str = "x", *, closed: bool = True, ndim: int = 2, min_row
     return arr
 
 
+# Outputs up to this many bytes are allocated without asking how much memory is free.
+_ALWAYS_FITS = 1 << 24
+
+
 def _available_memory() -> int:
     """Physical memory available now, in bytes (a generous bound when unknown)."""
     try:
@@ -133,6 +137,8 @@ def check_output_size(*shape: int, itemsize: int = 8, what: str = "output",
     nbytes = itemsize
     for s in shape:
         nbytes *= int(s)
+    if nbytes <= _ALWAYS_FITS:
+        return  # reading /proc/meminfo costs more than generating a small output
     avail = _available_memory()
     if nbytes > avail:
         raise OutputTooLargeError(
