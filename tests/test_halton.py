@@ -143,6 +143,11 @@ def test_hammersley_first_coordinate_and_rest():
     np.testing.assert_array_equal(x[:, 0], np.arange(10) / 10)
     np.testing.assert_array_equal(x[:, 1:], halton(10, 3))
     assert hammersley(7, 1).tolist() == [[i / 7] for i in range(7)]
+    # Longer sets cross tiles (and, for d = 300, two groups of tile columns).
+    for n, d in ((3001, 2), (3001, 9), (701, 300)):
+        x = hammersley(n, d, scramble="faure")
+        np.testing.assert_array_equal(x[:, 0], np.arange(n) / n)
+        np.testing.assert_array_equal(x[:, 1:], halton(n, d - 1, scramble="faure"))
 
 
 def test_out_argument_is_filled_and_checked():
