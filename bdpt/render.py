@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 import lowdisc
+from lowdisc._validate import check_output_size
 
 from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, drop_blocked, slot_count
@@ -118,6 +119,23 @@ def _positive(value, name):
     return int(value)
 
 
+def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int) -> None:
+    """Fail before allocating when the film or the path storage of a batch would not fit
+    (OutputTooLargeError, a ValueError): a huge width or kmax is a clear error, not an
+    attempt to allocate terabytes."""
+    check_output_size(height, width, 3, itemsize=4 * 8, what="film (four float64 images)",
+                      hint="render fewer pixels (width, height)")
+    n = min(batch, width * height * spp)
+    slots = slot_count(kmax)
+    # bytes a sample holds (see _Tracer and subpaths.allocate): 2 kmax + 1 path vertices
+    # of 133 bytes, two ray states, 85 bytes a strategy slot, rays, and 4 kmax coordinates
+    # twice (this batch's and the next one's)
+    per_sample = (2 * kmax + 1) * 133 + 2 * 73 + 85 * slots + 80 + 2 * 8 * dims_needed(kmax)
+    check_output_size(n, per_sample, itemsize=1,
+                      what="path storage (samples a batch, bytes a sample)",
+                      hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
+
+
 def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.ndarray:
     """Boolean (kmax + 2, kmax + 2) table of the strategies (s, t) a render uses."""
     on = np.zeros((kmax + 2, kmax + 2), np.bool_)
@@ -127,16 +145,23 @@ def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.nd
             on[s, t] = light_tracing or t != 1
     if strategies is not None:
         wanted = np.zeros_like(on)
+        if isinstance(strategies, (str, bytes, dict)) or not hasattr(strategies, "__iter__"):
+            raise TypeError(f"strategies must be an iterable of pairs (s, t); got "
+                            f"{strategies!r}")
         for st in strategies:
-            try:
-                s, t = (int(x) for x in st)
-            except (TypeError, ValueError):
-                raise TypeError(f"strategies must be pairs (s, t); got {st!r}") from None
+            if isinstance(st, (str, bytes)) or not hasattr(st, "__len__") or len(st) != 2 \
+                    or not all(isinstance(x, (int, np.integer))
+                               and not isinstance(x, (bool, np.bool_)) for x in st):
+                raise TypeError(f"strategies must be pairs (s, t) of integers; got {st!r}")
+            s, t = (int(x) for x in st)
             if not (0 <= s <= kmax and 1 <= t <= kmax + 1 and 1 <= s + t - 1 <= kmax):
                 raise ValueError(f"strategy (s, t) = ({s}, {t}) does not exist for kmax = "
                                  f"{kmax}: it needs t >= 1 and 1 <= s + t - 1 <= kmax")
             wanted[s, t] = True
         on &= wanted
+        if not on.any():
+            raise ValueError(f"strategies must name at least one strategy the render uses; "
+                             f"got {strategies!r}")
     return on
 
 
@@ -197,6 +222,8 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
     width = cam_doc["width"] if width is None else _positive(width, "width")
     height = cam_doc["height"] if height is None else _positive(height, "height")
     kmax = settings_doc["kmax"] if kmax is None else _positive(kmax, "kmax")
+    if not isinstance(progress, (bool, np.bool_)):
+        raise TypeError(f"progress must be True or False; got {progress!r}")
     if light_tracing is None:
         light_tracing = settings_doc["light_tracing"]
     elif not isinstance(light_tracing, (bool, np.bool_)):
@@ -220,6 +247,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
     else:
         raise TypeError(f"sampler must be a name from lowdisc.samplers.NAMES or a sampler; "
                         f"got {sampler!r}")
+    _check_memory(width, height, spp, kmax, batch)
     on = enabled_strategies(kmax, bool(light_tracing), strategies)
 
     geo = Geometry(scene, threads=threads)
