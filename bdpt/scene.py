@@ -102,6 +102,11 @@ def _rgb(value, source, field, *, maximum=None):
     return out
 
 
+def _as_list(value):
+    """An array argument as the plain lists of a scene document (validated later)."""
+    return value.tolist() if isinstance(value, np.ndarray) else value
+
+
 def _int(value, source, field, minimum):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         _fail(source, field, f"must be an integer; got {value!r}")
@@ -149,6 +154,9 @@ def _read_mesh(path: Path, source, field):
         _fail(source, field, f"cannot read mesh file '{path}': {type(exc).__name__}: {exc}")
     if faces.ndim != 2 or faces.shape[0] == 0 or faces.shape[1] != 3:
         _fail(source, field, f"mesh file '{path}' holds no triangles (is it a mesh file?)")
+    if faces.min() < 0 or faces.max() >= len(vertices):  # trimesh's PLY reader passes them
+        _fail(source, field, f"mesh file '{path}' has face indices in [{faces.min()}, "
+                             f"{faces.max()}], outside its {len(vertices)} vertices")
     if not np.all(np.isfinite(vertices)):
         _fail(source, field, f"mesh file '{path}' has non-finite vertex coordinates")
     return vertices, faces
@@ -261,23 +269,25 @@ class Scene:
     def add_mesh(self, file, material: str, *, emission=None, transform=None,
                  flip_normals: bool = False) -> Scene:
         """Add the triangles of a mesh file (read now with trimesh, to fail early)."""
-        entry = {"type": "mesh", "file": os.fspath(file), "material": material,
-                 "flip_normals": flip_normals}
+        entry = {"type": "mesh",
+                 "file": os.fspath(file) if isinstance(file, (str, os.PathLike)) else file,
+                 "material": material, "flip_normals": flip_normals}
         if transform is not None:
-            entry["transform"] = np.asarray(transform, dtype=np.float64).tolist()
+            entry["transform"] = _as_list(transform)
         return self._add_shape(entry, emission)
 
     def add_triangles(self, vertices, faces, material: str, *, emission=None) -> Scene:
         """Add inline triangles; each face's normal is (v1 - v0) x (v2 - v0)."""
-        entry = {"type": "triangles",
-                 "vertices": np.asarray(vertices, dtype=np.float64).tolist(),
-                 "faces": np.asarray(faces).tolist(), "material": material}
+        entry = {"type": "triangles", "vertices": _as_list(vertices),
+                 "faces": _as_list(faces), "material": material}
         return self._add_shape(entry, emission)
 
     def add_quad(self, origin, edge1, edge2, material: str, *, emission=None) -> Scene:
         """Add the parallelogram origin + a edge1 + b edge2, a, b in [0, 1], as two
         triangles with normal along edge1 x edge2."""
-        o, e1, e2 = (np.asarray(v, dtype=np.float64) for v in (origin, edge1, edge2))
+        field = f"shapes[{len(self._doc['shapes'])}]"
+        o, e1, e2 = (np.array(_vec3(v, self._source, f"{field}.{k}")) for v, k in
+                     ((origin, "origin"), (edge1, "edge1"), (edge2, "edge2")))
         vertices = [o, o + e1, o + e1 + e2, o + e2]
         return self.add_triangles(vertices, [[0, 1, 2], [0, 2, 3]], material,
                                   emission=emission)
@@ -285,8 +295,9 @@ class Scene:
     def add_box(self, lo, hi, material: str, *, emission=None, inward: bool = False) -> Scene:
         """Add the axis-aligned box [lo, hi] (12 triangles); ``inward`` turns its normals
         inside, as for a room or a furnace."""
-        lo = np.asarray(lo, dtype=np.float64)
-        hi = np.asarray(hi, dtype=np.float64)
+        field = f"shapes[{len(self._doc['shapes'])}]"
+        lo = np.array(_vec3(lo, self._source, f"{field}.lo"))
+        hi = np.array(_vec3(hi, self._source, f"{field}.hi"))
         corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
                              lo[2] if i & 4 == 0 else hi[2]] for i in range(8)])
         # outward-facing faces, two triangles each: -x, +x, -y, +y, -z, +z
@@ -569,4 +580,6 @@ def load_scene(path) -> Scene:
         raise SceneError(f"{path}: not valid JSON: {exc}") from None
     except UnicodeDecodeError as exc:
         raise SceneError(f"{path}: not a text file: {exc}") from None
+    except RecursionError:
+        raise SceneError(f"{path}: not a scene: its JSON is nested too deeply") from None
     return Scene.from_dict(doc, source=str(path), base_dir=path.parent)
