@@ -20,6 +20,8 @@ known, as a second layer ``stderr.R/G/B``), ``.npy`` (the float64 array) and ``.
 
 from __future__ import annotations
 
+import numbers
+import os
 from pathlib import Path
 
 import numpy as np
@@ -114,9 +116,62 @@ def to_srgb8(image, exposure: float = 0.0) -> np.ndarray:
     >>> to_srgb8([[[0.0, 0.0031308, 1.0]]]).tolist()
     [[[0, 10, 255]]]
     """
-    x = np.clip(np.nan_to_num(np.asarray(image, np.float64) * 2.0 ** float(exposure)), 0, 1)
+    scale = 2.0 ** _exposure(exposure)
+    x = np.clip(np.nan_to_num(_image(image, "image", allow_empty=True) * scale), 0, 1)
     srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
     return np.round(srgb * 255.0).astype(np.uint8)
+
+
+# EXR header attributes the file format itself defines: metadata may not replace them
+_EXR_RESERVED = ("channels", "chunkCount", "compression", "dataWindow", "displayWindow",
+                 "lineOrder", "name", "pixelAspectRatio", "screenWindowCenter",
+                 "screenWindowWidth", "tiles", "type", "version")
+
+
+def _path(path) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or os.PathLike; got {type(path).__name__}")
+    return Path(path)
+
+
+def _exposure(exposure) -> float:
+    # 2**1000 is far beyond any useful exposure and still a finite float64
+    if isinstance(exposure, (bool, np.bool_)) or not isinstance(exposure, numbers.Real) \
+            or not -1000.0 <= float(exposure) <= 1000.0:
+        raise ValueError(f"exposure must be a number of stops in [-1000, 1000]; got "
+                         f"{exposure!r}")
+    return float(exposure)
+
+
+def _image(value, name: str, *, allow_empty: bool = False) -> np.ndarray:
+    """``value`` as a float64 (H, W, 3) array of real numbers, or an error naming it."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be an (H, W, 3) array of numbers; {exc}") from None
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must hold real numbers; got dtype {arr.dtype}")
+    if arr.ndim != 3 or arr.shape[2] != 3 or (arr.size == 0 and not allow_empty):
+        raise ValueError(f"{name} must have shape (H, W, 3) with H, W >= 1; got {arr.shape}")
+    return arr.astype(np.float64, copy=False)
+
+
+def _metadata(metadata) -> dict:
+    if metadata is None:
+        return {}
+    if not isinstance(metadata, dict):
+        raise TypeError(f"metadata must be a dict; got {type(metadata).__name__}")
+    out = {}
+    for k, v in metadata.items():
+        if not isinstance(k, str) or not k or k in _EXR_RESERVED:
+            raise ValueError(f"metadata keys must be non-empty strings other than the EXR "
+                             f"header's own ({', '.join(_EXR_RESERVED)}); got {k!r}")
+        if isinstance(v, (int, np.integer)) and not -2**31 <= int(v) < 2**31:
+            raise ValueError(f"metadata[{k!r}] = {v} does not fit an EXR integer (32 bits); "
+                             f"pass it as a string")
+        out[k] = int(v) if isinstance(v, (int, np.integer)) else \
+            float(v) if isinstance(v, (float, np.floating)) else str(v)
+    return out
 
 
 def _check_ext(path: Path) -> str:
@@ -143,11 +198,14 @@ def save_image(path, image, *, stderr=None, exposure: float = 0.0, metadata=None
     metadata : dict, optional
         String or integer attributes for the EXR header (e.g. the sample count).
     """
-    path = Path(path)
+    path = _path(path)
     ext = _check_ext(path)
-    img = np.asarray(image, dtype=np.float64)
-    if img.ndim != 3 or img.shape[2] != 3:
-        raise ValueError(f"image must have shape (H, W, 3); got {img.shape}")
+    img = _image(image, "image")
+    se = None if stderr is None else _image(stderr, "stderr")
+    if se is not None and se.shape != img.shape:
+        raise ValueError(f"stderr must have the image's shape {img.shape}; got {se.shape}")
+    exposure = _exposure(exposure)
+    header_extra = _metadata(metadata)
     path.parent.mkdir(parents=True, exist_ok=True)
     if ext == ".npy":
         np.save(path, img)
@@ -159,31 +217,52 @@ def save_image(path, image, *, stderr=None, exposure: float = 0.0, metadata=None
         import OpenEXR
 
         channels = {"RGB": np.ascontiguousarray(img, dtype=np.float32)}
-        if stderr is not None:
-            se = np.asarray(stderr, dtype=np.float32)
+        if se is not None:
             for c, name in enumerate("RGB"):
-                channels[f"stderr.{name}"] = np.ascontiguousarray(se[..., c])
-        header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
-        for k, v in (metadata or {}).items():
-            header[str(k)] = v if isinstance(v, (int, float)) else str(v)
-        with OpenEXR.File(header, channels) as f:
-            f.write(str(path))
+                channels[f"stderr.{name}"] = np.ascontiguousarray(se[..., c], np.float32)
+        header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+                  **header_extra}
+        try:
+            with OpenEXR.File(header, channels) as f:
+                f.write(str(path))
+        except RuntimeError as exc:  # OpenEXR reports a failed write as a RuntimeError
+            raise OSError(f"cannot write '{path}': {exc}") from None
     return path
 
 
 def load_image(path) -> tuple[np.ndarray, np.ndarray | None]:
     """Read an image written by :func:`save_image` (``.exr`` or ``.npy``):
     ``(image, stderr)``, float64, ``stderr`` None when the file has none."""
-    path = Path(path)
+    path = _path(path)
     ext = _check_ext(path)
-    if ext == ".npy":
-        return np.load(path), None
     if ext == ".png":
         raise ValueError(f"'{path}' is a tone-mapped PNG; only .exr and .npy hold radiance")
+    if not path.is_file():
+        raise FileNotFoundError(f"image file '{path}' does not exist")
+    if ext == ".npy":
+        try:
+            img = np.load(path)
+        except (ValueError, OSError, EOFError) as exc:  # numpy's errors for a bad file
+            raise ValueError(f"'{path}' is not an image written by save_image: {exc}") from None
+        return _loaded(img, path), None
     import OpenEXR
 
-    with OpenEXR.File(str(path)) as f:
-        ch = f.channels()
-        img = np.asarray(ch["RGB"].pixels, dtype=np.float64)
-        se = np.asarray(ch["stderr"].pixels, dtype=np.float64) if "stderr" in ch else None
-    return img, se
+    try:
+        with OpenEXR.File(str(path)) as f:
+            ch = f.channels()
+            if "RGB" not in ch:
+                raise ValueError(f"'{path}' has no RGB layer (channels: {', '.join(ch)})")
+            img = np.asarray(ch["RGB"].pixels, dtype=np.float64)
+            se = np.asarray(ch["stderr"].pixels, dtype=np.float64) if "stderr" in ch else None
+    except RuntimeError as exc:  # OpenEXR's error for an unreadable file
+        raise ValueError(f"'{path}' is not a readable EXR file: {exc}") from None
+    return _loaded(img, path), None if se is None else _loaded(se, path)
+
+
+def _loaded(arr, path) -> np.ndarray:
+    if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "biuf" or arr.ndim != 3 \
+            or arr.shape[2] != 3:
+        what = f"shape {arr.shape}, dtype {arr.dtype}" if isinstance(arr, np.ndarray) \
+            else type(arr).__name__
+        raise ValueError(f"'{path}' does not hold an (H, W, 3) image; got {what}")
+    return arr.astype(np.float64, copy=False)
