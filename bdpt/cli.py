@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
+from pathlib import Path
 
 __all__ = ["main"]
 
@@ -40,14 +41,24 @@ def _param(text: str):
 def _render(args) -> int:
     import lowdisc
 
-    from .film import FORMATS
+    from .film import FORMATS, _exposure
     from .render import render
 
-    for path in [args.out] + ([args.stderr] if args.stderr else []):
+    outputs = [args.out] + ([args.stderr] if args.stderr else [])
+    for path in outputs:
         if not any(path.lower().endswith(ext) for ext in FORMATS):
             print(f"error: cannot tell the image format of {path!r}; use one of "
                   f"{', '.join(FORMATS)}", file=sys.stderr)
             return 2
+    try:
+        _exposure(args.exposure)
+        for path in outputs:  # fail before a long render, not after it
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            if Path(path).is_dir():
+                raise IsADirectoryError(f"output {path!r} is a directory")
+    except (ValueError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if args.sampler not in lowdisc.samplers.NAMES:
         print(f"error: {args.sampler!r} is not a sampler; choose one of "
               f"{', '.join(lowdisc.samplers.NAMES)}", file=sys.stderr)
@@ -67,15 +78,19 @@ def _render(args) -> int:
     if result.spp_done == 0:
         print("interrupted before the first complete pass; nothing written", file=sys.stderr)
         return 130
-    result.save(args.out, exposure=args.exposure)
-    written = [args.out]
-    if args.stderr:
-        if result.stderr is None:
-            print(f"note: no standard-error image: sampler {result.sampler!r} gave "
-                  f"{result.settings['replications']} replication(s)", file=sys.stderr)
-        else:
-            result.save_stderr(args.stderr, exposure=args.exposure)
-            written.append(args.stderr)
+    try:
+        result.save(args.out, exposure=args.exposure)
+        written = [args.out]
+        if args.stderr:
+            if result.stderr is None:
+                print(f"note: no standard-error image: sampler {result.sampler!r} gave "
+                      f"{result.settings['replications']} replication(s)", file=sys.stderr)
+            else:
+                result.save_stderr(args.stderr, exposure=args.exposure)
+                written.append(args.stderr)
+    except OSError as exc:
+        print(f"error: cannot write the image: {exc}", file=sys.stderr)
+        return 2
     if not args.quiet or result.interrupted:
         rate = result.rays / max(result.seconds, 1e-9) / 1e6
         print(f"{result.spp_done} spp in {result.seconds:.2f} s ({rate:.2f} M rays/s), "
