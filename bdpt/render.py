@@ -228,7 +228,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         light_tracing = settings_doc["light_tracing"]
     elif not isinstance(light_tracing, (bool, np.bool_)):
         raise TypeError(f"light_tracing must be True or False; got {light_tracing!r}")
-    if heuristic not in HEURISTICS:
+    if not isinstance(heuristic, str) or heuristic not in HEURISTICS:
         shown = ", ".join(repr(h) for h in HEURISTICS)
         raise ValueError(f"{heuristic!r} is not a valid heuristic. It must be one of {{{shown}}}")
     threads = default_threads() if threads is None else _positive(threads, "threads")
