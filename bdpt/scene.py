@@ -298,6 +298,7 @@ class Scene:
         field = f"shapes[{len(self._doc['shapes'])}]"
         lo = np.array(_vec3(lo, self._source, f"{field}.lo"))
         hi = np.array(_vec3(hi, self._source, f"{field}.hi"))
+        _bool(inward, self._source, f"{field}.inward")
         corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
                              lo[2] if i & 4 == 0 else hi[2]] for i in range(8)])
         # outward-facing faces, two triangles each: -x, +x, -y, +y, -z, +z
