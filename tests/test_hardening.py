@@ -13,14 +13,17 @@ from __future__ import annotations
 import importlib
 import inspect
 import math
-import resource
-import signal
 import tracemalloc
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
+from hardening_support import (
+    HANG_SECONDS,
+    bounded_memory,  # noqa: F401  (an autouse fixture)
+    guarded,
+)
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -30,64 +33,18 @@ from lowdisc import cli, discrepancy, samplers
 from lowdisc._validate import OutputTooLargeError
 from lowdisc.testing import assert_in_unit_cube, assert_net, point_sets, seeds
 
-GIB = 2**30
-_HANG_SECONDS = 30  # a guard against hangs in Python code, far above any call here
-
-
-# --- the environment of every call ------------------------------------------------------
-
-
-def _vm_size() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmSize:"):
-                return int(line.split()[1]) * 1024
-    raise OSError("no VmSize")
-
-
-@pytest.fixture(autouse=True, scope="module")
-def bounded_memory():
-    """The library sees 1 GiB available; the process may grow by at most 4 GiB more."""
-    mp = pytest.MonkeyPatch()
-    mp.setattr(validate, "_available_memory", lambda: GIB)
-    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    cap = _vm_size() + 4 * GIB
-    if hard != resource.RLIM_INFINITY:
-        cap = min(cap, hard)
-    resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
-    try:
-        yield
-    finally:
-        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-        mp.undo()
-
-
-class Hang(Exception):
-    """A call ran for longer than the hang guard."""
-
-
-def _alarm(signum, frame):
-    raise Hang("the call did not return within its time guard")
-
 
 def call(fn, *args, **kwargs):
     """``fn(*args, **kwargs)``: the result, or None after a ValueError/TypeError with a
     message. Anything else — another exception, a hang, a complex number silently cast to
     real — propagates. (Overflow and NaN warnings are not errors here: a result that is
     NaN or infinite where it must not be fails the result's check instead.)"""
-    previous = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(_HANG_SECONDS)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", np.exceptions.ComplexWarning)
-            warnings.simplefilter("ignore", UserWarning)  # integrate's budget warning
+        with guarded(ignore=(UserWarning,)):  # integrate's budget warning
             return fn(*args, **kwargs)
     except (ValueError, TypeError) as exc:
         assert str(exc).strip(), f"{type(exc).__name__} raised without a message"
         return None
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 # --- arbitrary arguments ------------------------------------------------------------------
@@ -674,16 +631,9 @@ def _fails_cleanly(thunk, seconds=_FAIL_FAST_SECONDS):
     assert str(err.value)
 
 
-def call_raising(thunk, seconds=_HANG_SECONDS):
-    previous = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(seconds)
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", np.exceptions.ComplexWarning)
-            return thunk()
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
+def call_raising(thunk, seconds=HANG_SECONDS):
+    with guarded(seconds):
+        return thunk()
 
 
 # Fixed: lowdisc/radical_inverse.py faure_permutation: b is allowed up to 2**31 - 1 but the

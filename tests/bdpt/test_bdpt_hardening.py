@@ -17,13 +17,15 @@ import contextlib
 import io
 import json
 import os
-import resource
-import signal
 import warnings
 
 import numpy as np
 import pytest
 import trimesh
+from hardening_support import (
+    bounded_memory,  # noqa: F401  (an autouse fixture)
+    guarded,
+)
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
@@ -33,58 +35,16 @@ import lowdisc._validate as validate
 from bdpt import Scene, SceneError, load_scene
 from bdpt.cli import main
 
-GIB = 2**30
-_HANG_SECONDS = 30  # a guard against hangs in Python code, far above any call here
-
-
-def _vm_size() -> int:
-    with open("/proc/self/status") as f:
-        for line in f:
-            if line.startswith("VmSize:"):
-                return int(line.split()[1]) * 1024
-    raise OSError("no VmSize")
-
-
-@pytest.fixture(autouse=True, scope="module")
-def bounded_memory():
-    """The library sees 1 GiB available; the process may grow by at most 4 GiB more."""
-    mp = pytest.MonkeyPatch()
-    mp.setattr(validate, "_available_memory", lambda: GIB)
-    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    cap = _vm_size() + 4 * GIB
-    if hard != resource.RLIM_INFINITY:
-        cap = min(cap, hard)
-    resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
-    try:
-        yield
-    finally:
-        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-        mp.undo()
-
-
-class Hang(Exception):
-    """A call ran for longer than the hang guard."""
-
-
-def _alarm(signum, frame):
-    raise Hang("the call did not return within its time guard")
-
 
 def call(fn, *args, errors=(ValueError, TypeError), **kwargs):
     """``(result, None)`` or ``(None, exception)`` for an exception of ``errors`` with a
     message; any other exception or a hang propagates."""
-    previous = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(_HANG_SECONDS)
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", np.exceptions.ComplexWarning)
+        with guarded():
             return fn(*args, **kwargs), None
     except errors as exc:
         assert str(exc).strip(), f"{type(exc).__name__} raised without a message"
         return None, exc
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 # --- arbitrary values -----------------------------------------------------------------------
