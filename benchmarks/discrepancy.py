@@ -38,10 +38,12 @@ from _common import RESULTS, numba_threads, write_table  # noqa: E402
 import lowdisc  # noqa: E402
 from lowdisc import discrepancy as disc  # noqa: E402
 from lowdisc._jit import jit  # noqa: E402
+from lowdisc.discrepancy._exact import METRICS, single_sum  # noqa: E402
+from lowdisc.discrepancy._exact import squared as exact_squared  # noqa: E402
+from lowdisc.discrepancy._exact import squared_dyadic as exact_squared_dyadic  # noqa: E402
 
 SHARED = {"l2_star": "L2-star", "centered_l2": "CD", "wraparound_l2": "WD", "mixture_l2": "MD"}
 SQUARED = {"CD", "WD", "MD"}  # scipy returns these squared: ours = sqrt(scipy's)
-METRICS = ("l2_star", "centered_l2", "wraparound_l2", "mixture_l2", "symmetric_l2")
 
 
 def alternate(fns, repeats: int, min_total: float = 1.0):
@@ -140,107 +142,6 @@ def targets(quick: bool) -> None:
 
 # --- accuracy -----------------------------------------------------------------------------
 
-def _fractions_of(x: np.ndarray):
-    """x = X / 2**e exactly, with X Python integers (object array)."""
-    e = 0
-    for v in np.unique(x):
-        if v:
-            e = max(e, 53 - math.frexp(float(v))[1])
-    big = np.array([[int(Fraction(float(v)) * 2**e) for v in row] for row in x], dtype=object)
-    return big, e
-
-
-def exact_squared(x: np.ndarray, metric: str) -> Fraction:
-    """D**2 in exact arithmetic (big-integer pair sums; fine for n up to a few 1000)."""
-    n, d = x.shape
-    big, e = _fractions_of(x)
-    one, half = 1 << e, 1 << (e - 1)
-    xi, xj = big[:, None, :], big[None, :, :]
-    t = np.abs(xi - xj)
-    a = np.abs(big - half)
-    if metric == "l2_star":
-        fac, den, const = one - np.maximum(xi, xj), e, Fraction(1, 3) ** d
-        g = [(1 - Fraction(int(v), one) ** 2) / 2 for v in big.ravel()]
-    elif metric == "centered_l2":
-        fac, den, const = 2 * one + a[:, None, :] + a[None, :, :] - t, e + 1, Fraction(13, 12) ** d
-        g = [1 + Fraction(int(v), 2 * one) - Fraction(int(v), one) ** 2 / 2 for v in a.ravel()]
-    elif metric == "wraparound_l2":
-        fac, den, const = 3 * (1 << (2 * e - 1)) - t * one + t * t, 2 * e, -Fraction(4, 3) ** d
-        g = None
-    elif metric == "mixture_l2":
-        fac = (15 * (1 << 2 * e) - (1 << (e + 1)) * (a[:, None, :] + a[None, :, :] + 3 * t)
-               + 4 * t * t)
-        den, const = 2 * e + 3, Fraction(19, 12) ** d
-        g = [Fraction(5, 3) - Fraction(int(v), 4 * one) - Fraction(int(v), one) ** 2 / 4
-             for v in a.ravel()]
-    else:
-        fac, den, const = 2 * (one - t), e, Fraction(4, 3) ** d
-        g = [1 + 2 * Fraction(int(v), one) - 2 * Fraction(int(v), one) ** 2 for v in big.ravel()]
-    prod = fac[..., 0]
-    for k in range(1, d):
-        prod = prod * fac[..., k]
-    single = 0
-    if g is not None:
-        g = np.array(g, dtype=object).reshape(n, d)
-        single = sum(math.prod(row) for row in g)
-    return const - Fraction(2, n) * single + Fraction(int(prod.sum()), 2 ** (den * d)) / n**2
-
-
-def exact_squared_dyadic(x: np.ndarray, bits: int, metric: str) -> Fraction:
-    """D**2 exactly for 2-D points on the grid 2**-bits, by uint64 sums of 32-bit halves."""
-    k = np.rint(x * 2**bits).astype(np.int64)
-    assert np.array_equal(k / 2**bits, x) and k.shape[1] == 2
-    n = len(k)
-    one, half = 1 << bits, 1 << (bits - 1)
-
-    def factor(ki, kj):
-        t = np.abs(ki - kj)
-        if metric == "l2_star":
-            return one - np.maximum(ki, kj), bits
-        if metric == "centered_l2":
-            return 2 * one + np.abs(ki - half) + np.abs(kj - half) - t, bits + 1
-        if metric == "wraparound_l2":
-            return 3 * (1 << (2 * bits - 1)) - t * one + t * t, 2 * bits
-        if metric == "mixture_l2":
-            return (15 * (1 << 2 * bits) - (1 << (bits + 1)) * (np.abs(ki - half)
-                    + np.abs(kj - half) + 3 * t) + 4 * t * t), 2 * bits + 3
-        return 2 * (one - t), bits
-
-    total, den = 0, 0
-    for s in range(0, n, 256):
-        f0, den = factor(k[s:s + 256, None, 0], k[None, :, 0])
-        f1, _ = factor(k[s:s + 256, None, 1], k[None, :, 1])
-        p = f0.astype(np.uint64) * f1.astype(np.uint64)
-        total += (int((p >> np.uint64(32)).sum(dtype=np.uint64)) << 32) + int(
-            (p & np.uint64(0xFFFFFFFF)).sum(dtype=np.uint64))
-    g = _single_sum(x, metric)  # the O(n) single sum, in fractions
-    const = {"l2_star": Fraction(1, 9), "centered_l2": Fraction(169, 144),
-             "wraparound_l2": -Fraction(16, 9), "mixture_l2": Fraction(361, 144),
-             "symmetric_l2": Fraction(16, 9)}[metric]
-    return const - Fraction(2, n) * g + Fraction(total, 2 ** (2 * den)) / n**2
-
-
-def _single_sum(x: np.ndarray, metric: str) -> Fraction:
-    h = Fraction(1, 2)
-    total = Fraction(0)
-    for row in x:
-        p = Fraction(1)
-        for v in row:
-            v = Fraction(float(v))
-            if metric == "l2_star":
-                p *= (1 - v * v) / 2
-            elif metric == "centered_l2":
-                p *= 1 + abs(v - h) / 2 - abs(v - h) ** 2 / 2
-            elif metric == "mixture_l2":
-                p *= Fraction(5, 3) - abs(v - h) / 4 - abs(v - h) ** 2 / 4
-            elif metric == "symmetric_l2":
-                p *= 1 + 2 * v - 2 * v * v
-            else:
-                return Fraction(0)
-        total += p
-    return total
-
-
 @jit
 def _plain_pairs(x, kind):
     # The textbook evaluation: one running double sum over all pairs.
@@ -270,7 +171,7 @@ def _plain_pairs(x, kind):
 def _plain(x: np.ndarray, metric: str) -> float:
     n, d = x.shape
     kind = METRICS.index(metric)
-    single = float(_single_sum(x, metric))
+    single = float(single_sum(x, metric))
     const = {"l2_star": 3.0**-d, "centered_l2": (13 / 12) ** d, "wraparound_l2": -(4 / 3) ** d,
              "mixture_l2": (19 / 12) ** d, "symmetric_l2": (4 / 3) ** d}[metric]
     return const - 2 / n * single + _plain_pairs(x, kind) / n**2

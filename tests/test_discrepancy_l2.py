@@ -14,9 +14,11 @@ from scipy.stats import qmc
 
 import lowdisc
 from lowdisc import discrepancy as disc
-from lowdisc.discrepancy import _kernels, _sweep
+from lowdisc.discrepancy import _exact, _kernels, _sweep
+from lowdisc.discrepancy._exact import METRICS
+from lowdisc.discrepancy._exact import squared as exact_squared
+from lowdisc.discrepancy._exact import squared_dyadic as exact_squared_dyadic
 
-METRICS = ("l2_star", "centered_l2", "wraparound_l2", "mixture_l2", "symmetric_l2")
 SCIPY = {"l2_star": "L2-star", "centered_l2": "CD", "wraparound_l2": "WD", "mixture_l2": "MD"}
 
 # The issue's target is 1e-10; the kernels carry ~106 bits where the sums cancel, so
@@ -26,76 +28,7 @@ SCIPY = {"l2_star": "L2-star", "centered_l2": "CD", "wraparound_l2": "WD", "mixt
 EXACT_RTOL = 1e-12
 
 
-# --- exact references ---------------------------------------------------------------------
-
-def _factors(metric: str):
-    """(A_d factor, single-sum factor g(x), pair factor f(x, y), pair prefactor)."""
-    h = Fraction(1, 2)
-    if metric == "l2_star":
-        return Fraction(1, 3), lambda x: (1 - x * x) / 2, lambda x, y: 1 - max(x, y), 1
-    if metric == "centered_l2":
-        return (Fraction(13, 12), lambda x: 1 + abs(x - h) / 2 - abs(x - h) ** 2 / 2,
-                lambda x, y: 1 + abs(x - h) / 2 + abs(y - h) / 2 - abs(x - y) / 2, 1)
-    if metric == "wraparound_l2":
-        return Fraction(4, 3), None, lambda x, y: Fraction(3, 2) - abs(x - y) + abs(x - y) ** 2, 1
-    if metric == "mixture_l2":
-        return (Fraction(19, 12),
-                lambda x: Fraction(5, 3) - abs(x - h) / 4 - abs(x - h) ** 2 / 4,
-                lambda x, y: (Fraction(15, 8) - abs(x - h) / 4 - abs(y - h) / 4
-                              - 3 * abs(x - y) / 4 + abs(x - y) ** 2 / 2), 1)
-    return Fraction(4, 3), lambda x: 1 + 2 * x - 2 * x * x, lambda x, y: 1 - abs(x - y), 2
-
-
-def exact_squared(x, metric: str) -> Fraction:
-    """D**2 in exact rational arithmetic, straight from the closed form."""
-    pts = [[Fraction(float(v)) for v in row] for row in np.asarray(x)]
-    n, d = len(pts), len(pts[0])
-    a, g, f, pre = _factors(metric)
-    single = 0 if g is None else sum(math.prod(g(v) for v in p) for p in pts)
-    pairs = sum(math.prod(f(u, v) for u, v in zip(p, q, strict=True)) for p in pts for q in pts)
-    sign = -1 if metric == "wraparound_l2" else 1
-    return sign * a ** d - Fraction(2, n) * single + Fraction(pre) ** d * pairs / n**2
-
-
-def exact_squared_dyadic(x, bits: int, metric: str) -> Fraction:
-    """D**2 exactly for two-dimensional points on the grid 2**-bits, by integer sums.
-
-    Every factor times a power of two is an integer below 2**32, so a pair product fits
-    in uint64; products are split into 32-bit halves before summing, which keeps every
-    partial sum exact.
-    """
-    k = np.rint(np.asarray(x) * 2**bits).astype(np.int64)
-    assert np.array_equal(k / 2**bits, x) and k.shape[1] == 2
-    n = k.shape[0]
-    one, half = 1 << bits, 1 << (bits - 1)
-
-    def factor(ki, kj):  # (numerator, log2 denominator) of f(x_i, x_j)
-        t = np.abs(ki - kj)
-        if metric == "l2_star":
-            return one - np.maximum(ki, kj), bits
-        if metric == "centered_l2":
-            return 2 * one + np.abs(ki - half) + np.abs(kj - half) - t, bits + 1
-        if metric == "wraparound_l2":
-            return 3 * (1 << (2 * bits - 1)) - t * one + t * t, 2 * bits
-        if metric == "mixture_l2":
-            return (15 * (1 << (2 * bits)) - (1 << (bits + 1)) * (np.abs(ki - half)
-                    + np.abs(kj - half) + 3 * t) + 4 * t * t), 2 * bits + 3
-        return 2 * (one - t), bits
-
-    total, den = 0, 0
-    for s in range(0, n, 256):
-        rows = k[s:s + 256, None, :]
-        f0, den = factor(rows[..., 0], k[None, :, 0])
-        f1, _ = factor(rows[..., 1], k[None, :, 1])
-        p = f0.astype(np.uint64) * f1.astype(np.uint64)
-        total += (int((p >> np.uint64(32)).sum(dtype=np.uint64)) << 32) + int(
-            (p & np.uint64(0xFFFFFFFF)).sum(dtype=np.uint64))
-    a, g, _, _ = _factors(metric)
-    fx = [[Fraction(int(v), one) for v in row] for row in k]
-    single = 0 if g is None else sum(g(p[0]) * g(p[1]) for p in fx)
-    sign = -1 if metric == "wraparound_l2" else 1
-    return sign * a**2 - Fraction(2, n) * single + Fraction(total, 2 ** (2 * den)) / n**2
-
+# --- exact references (lowdisc.discrepancy._exact) ----------------------------------------
 
 def assert_exact(value: float, d2: Fraction, rtol=EXACT_RTOL):
     assert abs(Fraction(value) ** 2 - d2) <= rtol * d2, (value, float(d2))
@@ -192,14 +125,26 @@ def test_matches_scipy(metric, d):
 
 # --- closed forms -------------------------------------------------------------------------
 
+# The pair factors c f(x, y) of the closed forms, written out independently of the integer
+# forms in lowdisc.discrepancy._exact.
+_H = Fraction(1, 2)
+_PAIR = {
+    "l2_star": lambda x, y: 1 - max(x, y),
+    "centered_l2": lambda x, y: 1 + abs(x - _H) / 2 + abs(y - _H) / 2 - abs(x - y) / 2,
+    "wraparound_l2": lambda x, y: Fraction(3, 2) - abs(x - y) + abs(x - y) ** 2,
+    "mixture_l2": lambda x, y: (Fraction(15, 8) - abs(x - _H) / 4 - abs(y - _H) / 4
+                                - 3 * abs(x - y) / 4 + abs(x - y) ** 2 / 2),
+    "symmetric_l2": lambda x, y: 2 * (1 - abs(x - y)),
+}
+
+
 @pytest.mark.parametrize("metric", METRICS)
 def test_one_point_closed_form(metric):
     x = np.array([[0.375, 0.75]])
-    a, g, f, pre = _factors(metric)
+    f = _PAIR[metric]
     p = [Fraction(3, 8), Fraction(3, 4)]
-    single = 0 if g is None else g(p[0]) * g(p[1])
-    sign = -1 if metric == "wraparound_l2" else 1
-    d2 = sign * a**2 - 2 * single + pre**2 * f(p[0], p[0]) * f(p[1], p[1])
+    d2 = (_exact._constant(metric, 2) - 2 * _exact.single_sum(x, metric)
+          + f(p[0], p[0]) * f(p[1], p[1]))
     assert_exact(getattr(disc, metric)(x), d2, rtol=1e-15)
 
 
