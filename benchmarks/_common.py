@@ -47,9 +47,16 @@ def machine() -> str:
             f"Python {platform.python_version()}, numba {numba.__version__}")
 
 
+def result_path(name: str, ext: str = "md", *, quick: bool = False) -> Path:
+    """``benchmarks/results/name.ext``, or ``name-quick.ext`` for a smoke run (``--quick``),
+    so that a quick run never overwrites the committed full results."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    return RESULTS / f"{name}{'-quick' if quick else ''}.{ext}"
+
+
 def write_table(name: str, title: str, header: list[str], rows: list[list[str]],
-                notes: str = "") -> str:
-    """Format a Markdown table, print it and save it to ``benchmarks/results/name.md``."""
+                notes: str = "", *, quick: bool = False) -> str:
+    """Format a Markdown table, print it and save it to :func:`result_path` ``(name)``."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
     fmt = "| " + " | ".join(f"{{:{w}}}" for w in widths) + " |"
     lines = [f"# {title}", "", f"Machine: {machine()}", "",
@@ -59,6 +66,5 @@ def write_table(name: str, title: str, header: list[str], rows: list[list[str]],
         lines += ["", notes]
     text = "\n".join(lines) + "\n"
     print(text)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / f"{name}.md").write_text(text)
+    result_path(name, quick=quick).write_text(text)
     return text

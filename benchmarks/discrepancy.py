@@ -33,7 +33,7 @@ import numpy as np
 from scipy.stats import qmc
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
-from _common import RESULTS, numba_threads, write_table  # noqa: E402
+from _common import numba_threads, result_path, write_table  # noqa: E402
 
 import lowdisc  # noqa: E402
 from lowdisc import discrepancy as disc  # noqa: E402
@@ -102,7 +102,7 @@ def speed(quick: bool) -> None:
         notes=(f"Random points; best of alternating runs. Lowest ratio: {worst:.2f}. "
                "lowdisc's l2_star is O(n log n) for d = 2 (merge sort); every other entry "
                "is O(n**2 d) for both, lowdisc summing half the pairs, in double-double."),
-    )
+        quick=quick)
 
 
 # --- targets ------------------------------------------------------------------------------
@@ -137,7 +137,8 @@ def targets(quick: bool) -> None:
         rows.append([label, "2", _fmt_t(t), "-", "-"])
     write_table("discrepancy_targets", "Discrepancy: size targets",
                 ["computation", "threads", "time", "target", "met"], rows,
-                notes="Faure-scrambled Halton points. star in d = 2 runs on one thread.")
+                notes="Faure-scrambled Halton points. star in d = 2 runs on one thread.",
+                quick=quick)
 
 
 # --- accuracy -----------------------------------------------------------------------------
@@ -202,7 +203,7 @@ def accuracy(quick: bool) -> None:
         ["points", "metric", "exact D**2", "lowdisc", "scipy", "plain double sum"], rows,
         notes=("Target: below 1e-10 for lowdisc. lowdisc's D is the root of its D**2, so "
                "its error there is the final rounding of D (~1e-16)."),
-    )
+        quick=quick)
 
 
 # --- (b) quality --------------------------------------------------------------------------
@@ -250,11 +251,11 @@ def quality(quick: bool, shifts: int, torus_shifts: int) -> None:
                "is shift invariant (the shifted column equals the plain one up to rounding). "
                "Scrambled Hammersley is Owen-scrambled (Faure's permutation is the identity "
                "in base 2). Fibonacci sizes are F_k."),
-    )
-    _plot(results, metrics, list(_point_sets(sizes[:1], fib_ks[:1])))
+        quick=quick)
+    _plot(results, metrics, list(_point_sets(sizes[:1], fib_ks[:1])), quick)
 
 
-def _plot(results, metrics, names) -> None:
+def _plot(results, metrics, names, quick: bool) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -280,9 +281,9 @@ def _plot(results, metrics, names) -> None:
     axes[0].set_ylabel("discrepancy")
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    fig.savefig(RESULTS / "discrepancy_quality.png", dpi=120)
-    print(f"saved {RESULTS / 'discrepancy_quality.png'}")
+    path = result_path("discrepancy_quality", "png", quick=quick)
+    fig.savefig(path, dpi=120)
+    print(f"saved {path}")
 
 
 SECTIONS = ("speed", "targets", "accuracy", "quality")

@@ -102,7 +102,7 @@ def main(argv=None) -> None:
                 summary.append([f"2^{int(np.log2(n))}", str(d), str(workers), ours,
                                 f"{scipy_t / t:.1f}x", f"{t / f:.2f}x"])
     write_table("generation", "Point generation: ns per coordinate",
-                ["n", "d", "workers", "generator", "ns/coord"], rows)
+                ["n", "d", "workers", "generator", "ns/coord"], rows, quick=args.quick)
     write_table("generation_ratios", "Point generation: ratios",
                 ["n", "d", "workers", "ours", "scipy scrambled Halton / ours",
                  "ours / floor (1 thread)"], summary,
@@ -110,7 +110,8 @@ def main(argv=None) -> None:
                       "Halton(scramble=True) at equal workers and <= 2x the fill floor; "
                       "rank-1 lattice <= 3x the floor. Rows marked (fresh) allocate their "
                       "output and are compared with np.full (allocate + fill); the others "
-                      "fill a preallocated array (out=) and are compared with ndarray.fill.")
+                      "fill a preallocated array (out=) and are compared with ndarray.fill.",
+                quick=args.quick)
 
 
 if __name__ == "__main__":

@@ -43,8 +43,8 @@ import numpy as np
 import bdpt
 from bdpt.geometry import Geometry, default_threads
 
-RESULTS = Path(__file__).parent / "results"
-
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import result_path  # noqa: E402
 
 # ---- throughput ------------------------------------------------------------------------------
 
@@ -348,13 +348,11 @@ def main(argv=None):
         tp.append(throughput("office", **sizes, threads=threads))
     q = None if args.throughput_only else quality(**qual, threads=threads)
     text = report(tp, q, args.quick)
-    RESULTS.mkdir(exist_ok=True)
     stem = "render-throughput" if args.throughput_only else "render"
-    stem += "-quick" if args.quick else ""
-    (RESULTS / f"{stem}.md").write_text(text)
+    result_path(stem, quick=args.quick).write_text(text)
     if q is not None:
-        (RESULTS / f"{stem}.json").write_text(json.dumps({"throughput": tp, "quality": q},
-                                                         indent=1))
+        result_path(stem, "json", quick=args.quick).write_text(
+            json.dumps({"throughput": tp, "quality": q}, indent=1))
     sys.stdout.write(text)
 
 

@@ -313,7 +313,8 @@ def main(argv=None):
              f"permutations remove.")
     for d in (2, 8) if "rates" in only else ():
         rows, header = rmse_table(d, exps, R)
-        write_table(f"rqmc_rates_d{d}", f"RMSE against n, d = {d}", header, rows, notes)
+        write_table(f"rqmc_rates_d{d}", f"RMSE against n, d = {d}", header, rows, notes,
+                    quick=quick)
 
     runs = 500 if quick else 2000
     if "coverage" in only:
@@ -322,7 +323,7 @@ def main(argv=None):
                 "d = 2, r = 8 replications of m = 64 points)",
                     ["randomization", "covered", "coverage", "in 93-97 %", "mean half-width"],
                     rows, f"{runs} seeded runs each; binomial sd at 95 % is "
-                    f"{100 * math.sqrt(0.95 * 0.05 / runs):.2f} %.")
+                    f"{100 * math.sqrt(0.95 * 0.05 / runs):.2f} %.", quick=quick)
 
     if "integrate" in only:
         rtol = 1e-3 if quick else 1e-4
@@ -331,14 +332,14 @@ def main(argv=None):
                     f"smooth product, d = 4, 16 replications)",
                     ["method", "evaluations", "|error|", "CPU ms (best of 3)"], rows,
                     "Each stops when the Student-t half-width is at most rtol * |estimate|, "
-                    "doubling the points per replication.")
+                    "doubling the points per replication.", quick=quick)
 
     if "samplers" in only:
         pixels, spp, dims = (4096, 16, 32) if quick else (16384, 64, 32)
         threads = sorted({1, numba.config.NUMBA_NUM_THREADS})
         rows, header, ref = sampler_table(pixels, spp, dims, threads)
         write_table("rqmc_samplers", f"Sampler throughput ({pixels} pixels x {spp} spp x "
-                    f"{dims} dims)", header, rows, ref)
+                    f"{dims} dims)", header, rows, ref, quick=quick)
 
 
 if __name__ == "__main__":
