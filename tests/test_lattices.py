@@ -47,6 +47,19 @@ def test_rank1_rows_are_exact_fractions():
         assert np.array_equal(x[:, j], (i * zj % n) / n)
 
 
+@pytest.mark.parametrize("d", [1, 2, 3, 5, 7, 8, 9])
+def test_narrow_and_wide_rows_are_exact_fractions(d):
+    # Fewer than eight columns are filled in column pairs down runs of 512 rows (an odd
+    # last column alone), wider rows row by row; n = 10007 ends both in a partial run and
+    # in a partial chunk of 4096 rows.
+    n = 10007
+    z = np.random.default_rng(d).integers(1, n, d)
+    x = rank1_lattice(n, z)
+    i = np.arange(n, dtype=np.int64)
+    for j, zj in enumerate(z):
+        assert np.array_equal(x[:, j], (i * zj % n) / n), j
+
+
 def test_korobov_vector():
     assert korobov_vector(13, 4, 5).tolist() == [1, 5, 12, 8]
     assert korobov_vector(2**10, 3, 3).tolist() == [1, 3, 9]
