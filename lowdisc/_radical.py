@@ -40,6 +40,7 @@ from numba import prange
 
 from ._hash import hash3, permute
 from ._jit import jit
+from ._ratio import int_ratio
 
 ONE_MINUS_EPS = 1.0 - 2.0**-53
 MODE_NONE, MODE_TABLE, MODE_HASHED, MODE_FAURE = 0, 1, 2, 3
@@ -231,9 +232,12 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
     ``dims[j]`` is the sequence dimension of column j (it keys hashed permutations, so a
     column's values do not depend on which other columns are asked for). ``ls[j]`` is
     the number of digits folded into the block table at ``nl[toffs[j]:]`` (0: none).
-    When ``hammersley_n > 0``, column 0 is set to ``(start + r) / hammersley_n``.
+    When ``hammersley_n > 0``, column 0 is set to ``(start + r) / hammersley_n``
+    (``start + n <= hammersley_n < 2**51``).
     """
     d = dims.size
+    hn_f = float(hammersley_n)
+    inv_hn = 1.0 / hn_f if hammersley_n > 0 else 0.0
     # Rows per chunk: enough that the per-chunk digit set-up (O(d K) divisions) is
     # negligible, few enough that both threads get work.
     rows = max(_CHUNK, 65536 // d)
@@ -289,11 +293,17 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
             end[j] = toffs[j] + blk[j]
             hi[j] = num[j]
         rows_t = _tile_rows(nb)
-        tile = np.empty((min(nb, _GROUP), rows_t + _TILE_PAD))
+        # With a Hammersley column it is the tile's first row (in the first group).
+        hm = 1 if hammersley_n > 0 and nb > 0 else 0
+        tile = np.empty((min(nb, _GROUP) + hm, rows_t + _TILE_PAD))
         for t0 in range(r0, r1, rows_t):
             m = min(rows_t, r1 - t0)
             for j0 in range(0, nb, _GROUP):
                 g = min(_GROUP, nb - j0)
+                h0 = hm if j0 == 0 else 0
+                if h0:
+                    for k in range(np.uint64(m)):
+                        tile[0, k] = int_ratio(np.uint64(start + t0) + k, hn_f, inv_hn)
                 for jj in range(g):
                     j = j0 + jj
                     t = cur[j]
@@ -309,7 +319,7 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
                         iv = inv_bk[j]
                         ut = np.uint64(t)
                         uk = np.uint64(k)
-                        ujj = np.uint64(jj)
+                        ujj = np.uint64(jj + h0)
                         for i in range(np.uint64(seg)):
                             tile[ujj, uk + i] = min(((nl[ut + i] + h) + tl) * iv, ONE_MINUS_EPS)
                         k += seg
@@ -322,13 +332,14 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
                                    offs[j], dig, pd, num, qs, tails, w0, scratch)
                             hi[j] = num[j]
                     cur[j] = t
-                _put_rows(tile, g, m, out, t0, col0 + j0)
-            if nb == d and hammersley_n == 0:
+                _put_rows(tile, g + h0, m, out, t0, col0 + j0 - h0)
+            if hammersley_n > 0 and hm == 0:
+                for k in range(m):
+                    out[t0 + k, 0] = int_ratio(start + t0 + k, hn_f, inv_hn)
+            if nb == d:
                 continue
             for k in range(m):
                 r = t0 + k
-                if hammersley_n > 0:
-                    out[r, 0] = (start + r) / hammersley_n
                 _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims,
                               key, key0, dig, pd, num, qs, tails, w0, d0, p0, scratch)
 

@@ -143,8 +143,9 @@ def test_hammersley_first_coordinate_and_rest():
     np.testing.assert_array_equal(x[:, 0], np.arange(10) / 10)
     np.testing.assert_array_equal(x[:, 1:], halton(10, 3))
     assert hammersley(7, 1).tolist() == [[i / 7] for i in range(7)]
-    # Longer sets cross tiles (and, for d = 300, two groups of tile columns).
-    for n, d in ((3001, 2), (3001, 9), (701, 300)):
+    # Longer sets cross tiles (and, for d = 300, two groups of tile columns); the
+    # shortest have no block table at all (every base above n) or only some.
+    for n, d in ((3001, 2), (3001, 9), (701, 300), (1, 3), (2, 5)):
         x = hammersley(n, d, scramble="faure")
         np.testing.assert_array_equal(x[:, 0], np.arange(n) / n)
         np.testing.assert_array_equal(x[:, 1:], halton(n, d - 1, scramble="faure"))
