@@ -22,9 +22,9 @@ doubles in the binade of ``k/n`` (``u <= 2**-53`` since ``k/n < 1``), ``y = RN(1
   an infinite binary expansion), so ``|k/n - m| >= u / (2n)``, more than ``1.5 u 2**-53``
   whenever ``n < 2**53 / 3``.
 
-Hence ``fma(r, y, q)`` is ``k / n`` bit for bit (and ``k = 0`` gives +0.0). The tests check it exhaustively for small
-``n``, at random, and at the edges (``k = n - 1``, ``n = 2**j - 1``, ``2**j + 1``) up to
-``2**51``.
+Hence ``fma(r, y, q)`` is ``k / n`` bit for bit (and ``k = 0`` gives +0.0). The tests
+check it exhaustively for small ``n``, at random, and at the edges (``k = n - 1``,
+``n = 2**j - 1``, ``2**j + 1``) up to ``2**51``.
 
 References
 ----------
