@@ -29,7 +29,7 @@ from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, default_threads, run_chunks
 from .scene import Scene, load_scene
-from .subpaths import RayState, Walk, allocate, gather_rays, start, step
+from .subpaths import RayState, Walk, allocate, gather_rays, start, step, storage_bytes
 
 __all__ = ["RenderResult", "render"]
 
@@ -126,14 +126,23 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int) -> N
     check_output_size(height, width, 3, itemsize=4 * 8, what="film (four float64 images)",
                       hint="render fewer pixels (width, height)")
     n = min(batch, width * height * spp)
-    slots = slot_count(kmax)
-    # bytes a sample holds (see _Tracer and subpaths.allocate): 2 kmax + 1 path vertices
-    # of 133 bytes, two ray states, 85 bytes a strategy slot, rays, and 4 kmax coordinates
+    # bytes a sample holds: an eye subpath of kmax + 1 vertices, a light subpath of kmax,
+    # the tracer's buffers for slot_count(kmax) strategies, and the sampler's coordinates
     # twice (this batch's and the next one's)
-    per_sample = (2 * kmax + 1) * 133 + 2 * 73 + 85 * slots + 80 + 2 * 8 * dims_needed(kmax)
+    per_sample = (storage_bytes(kmax + 1) + storage_bytes(kmax)
+                  + _Tracer.storage_bytes(slot_count(kmax)) + 2 * 8 * dims_needed(kmax))
     check_output_size(n, per_sample, itemsize=1,
                       what="path storage (samples a batch, bytes a sample)",
                       hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
+
+
+def _leaves(tree):
+    """The arrays of a nest of dicts, lists and tuples."""
+    if isinstance(tree, np.ndarray):
+        yield tree
+    else:
+        for item in (tree.values() if isinstance(tree, dict) else tree):
+            yield from _leaves(item)
 
 
 def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.ndarray:
@@ -342,22 +351,40 @@ class _Tracer:
         self.slots = slot_count(kmax)
         self.E, self.ER = allocate(batch, self.max_eye)
         self.L, self.LR = allocate(batch, max(self.max_light, 1))
-        S = self.slots
-        # two sets: one being traced, one (the batch before) being added to the film
-        self.results = [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
-                         np.zeros(batch, np.int32)) for _ in range(2)]
+        buffers = self._buffers(batch, self.slots)
+        self.results = buffers["results"]
         self._turn = 0
-        self.need = np.zeros((batch, S), np.bool_)
-        self.so32 = np.zeros((batch * S, 3), np.float32)
-        self.sd32 = np.zeros((batch * S, 3), np.float32)
-        self.st32 = np.zeros(batch * S, np.float32)
-        self.rows = np.zeros(2 * batch, np.int64)
-        self.o32 = np.zeros((2 * batch, 3), np.float32)
-        self.d32 = np.zeros((2 * batch, 3), np.float32)
-        self.tf32 = np.zeros(2 * batch, np.float32)
+        self.need = buffers["need"]
+        self.so32, self.sd32, self.st32 = buffers["shadow"]
+        self.rows, self.o32, self.d32, self.tf32 = buffers["rays"]
         self.rays = 0
         self.invalid = 0
         self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
+
+    @staticmethod
+    def _buffers(batch, S):
+        """The tracer's own storage for ``batch`` samples of ``S`` strategy slots."""
+        return {
+            # two sets: one being traced, one (the batch before) being added to the film
+            "results": [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
+                         np.zeros(batch, np.int32)) for _ in range(2)],
+            "need": np.zeros((batch, S), np.bool_),
+            # up to one shadow ray a slot, and one eye and one light ray a sample
+            "shadow": (np.zeros((batch * S, 3), np.float32),
+                       np.zeros((batch * S, 3), np.float32), np.zeros(batch * S, np.float32)),
+            "rays": (np.zeros(2 * batch, np.int64), np.zeros((2 * batch, 3), np.float32),
+                     np.zeros((2 * batch, 3), np.float32), np.zeros(2 * batch, np.float32)),
+        }
+
+    @classmethod
+    def storage_bytes(cls, S):
+        """Bytes :meth:`_buffers` takes per sample with ``S`` slots, sized from one sample
+        of one and of two slots (it is linear in both), so nothing large is allocated."""
+        def size(slots):
+            return sum(a.nbytes for a in _leaves(cls._buffers(1, slots)))
+
+        one, two = size(1), size(2)
+        return one + (S - 1) * (two - one)
 
     def trace(self, ids, P, next_ids=None, before=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns
