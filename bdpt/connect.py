@@ -57,7 +57,7 @@ from .camera import (
     camera_project,
     camera_tuple,
 )
-from .geometry import offset_origin, ray_sphere
+from .geometry import offset_origin, spheres_block
 from .lights import emission_directional, emission_pdf
 
 __all__ = ["HEURISTICS", "slot_count", "strategy_of_slot"]
@@ -98,7 +98,6 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                                                    G.light_le)
     sc, sr = G.sph_c, G.sph_r
     n_tri, eps = G.n_tri, G.eps
-    n_sph = sr.shape[0]
     ns = 0  # shadow rays packed
     for i in range(lo, hi):
         nE = ecnt[i]
@@ -250,12 +249,7 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                     span = length(seg)
                     tmax = span * (1.0 - 1e-6)
                     dr = scale(seg, 1.0 / span)
-                    blocked = False
-                    for kk in range(n_sph):
-                        if ray_sphere(sc[kk, 0], sc[kk, 1], sc[kk, 2], sr[kk], o, dr) < tmax:
-                            blocked = True
-                            break
-                    if blocked:
+                    if spheres_block(sc, sr, o, dr, tmax):
                         continue
                     need[i, slot] = True
                     for a in range(3):

@@ -371,8 +371,10 @@ def _is_closed(vertices, faces) -> bool:
 
 # ---- kernels -------------------------------------------------------------------------------
 # Hot loops read scene arrays through locals and call only helpers on scalars and tuples:
-# passing arrays (or tuples of arrays) into functions inside a loop costs atomic reference
-# count updates per call, which dominated the renderer's time.
+# passing arrays (or tuples of arrays) into a compiled function inside a loop costs atomic
+# reference count updates per call, which dominated the renderer's time. The two helpers
+# that do take scene arrays (closest_hit, spheres_block) are inlined into their callers
+# (inline="always"), so no call and no reference count is left in the loop.
 
 @jit
 def ray_sphere(cx, cy, cz, r, o, d):
@@ -403,6 +405,42 @@ def sphere_point(cx, cy, cz, r, sign, o, d, t):
     return (cx + r * radial[0], cy + r * radial[1], cz + r * radial[2]), scale(radial, sign)
 
 
+@jit(inline="always")
+def closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d, t_tri, q_tri, bu, bv):
+    """The nearest surface along the ray o + t d (d unit): Embree's triangle ``q_tri`` (-1
+    for none) at ``t_tri`` with barycentrics ``bu, bv``, or a nearer analytic sphere.
+
+    Returns ``(prim, t, position, normal)``: ``prim`` indexes triangles then spheres
+    (``n_tri + k``), -1 with t = inf and NaN position and normal when nothing is hit.
+    """
+    best = t_tri if q_tri >= 0 else np.inf
+    k_best = -1
+    for k in range(sr.shape[0]):
+        t = ray_sphere(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], o, d)
+        if t < best:
+            best = t
+            k_best = k
+    if k_best >= 0:
+        k = k_best
+        p, n = sphere_point(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], ss[k], o, d, best)
+        return n_tri + k, best, p, n
+    if q_tri >= 0:
+        q = q_tri
+        p = (p0[q, 0] + bu * e1[q, 0] + bv * e2[q, 0], p0[q, 1] + bu * e1[q, 1] + bv * e2[q, 1],
+             p0[q, 2] + bu * e1[q, 2] + bv * e2[q, 2])
+        return q, best, p, (tn[q, 0], tn[q, 1], tn[q, 2])
+    return -1, np.inf, (np.nan, np.nan, np.nan), (np.nan, np.nan, np.nan)
+
+
+@jit(inline="always")
+def spheres_block(sc, sr, o, d, tmax):
+    """Whether an analytic sphere meets the ray o + t d (d unit) at some 0 < t < tmax."""
+    for k in range(sr.shape[0]):
+        if ray_sphere(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], o, d) < tmax:
+            return True
+    return False
+
+
 @jit
 def offset_origin(eps, p, n, w):
     """``p`` moved ``eps`` along ``n`` to the side direction ``w`` leaves towards."""
@@ -418,33 +456,11 @@ def _finish_hits(G, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm):
     for i in range(o.shape[0]):
         oi = (o[i, 0], o[i, 1], o[i, 2])
         di = (d[i, 0], d[i, 1], d[i, 2])
-        best = np.float64(tfar[i]) if prim[i] >= 0 else np.inf
-        k_best = -1
-        for k in range(sph_r.shape[0]):
-            t = ray_sphere(sph_c[k, 0], sph_c[k, 1], sph_c[k, 2], sph_r[k], oi, di)
-            if t < best:
-                best = t
-                k_best = k
-        if k_best >= 0:
-            k = k_best
-            p, n = sphere_point(sph_c[k, 0], sph_c[k, 1], sph_c[k, 2], sph_r[k], sph_sign[k],
-                                oi, di, best)
-            out_p[i] = n_tri + k
-        elif prim[i] >= 0:
-            j = prim[i]
-            a, b = np.float64(u[i]), np.float64(v[i])
-            p = (p0[j, 0] + a * e1[j, 0] + b * e2[j, 0], p0[j, 1] + a * e1[j, 1] + b * e2[j, 1],
-                 p0[j, 2] + a * e1[j, 2] + b * e2[j, 2])
-            n = (tn[j, 0], tn[j, 1], tn[j, 2])
-            out_p[i] = j
-        else:
-            out_p[i] = -1
-            out_t[i] = np.inf
-            for k in range(3):
-                pos[i, k] = np.nan
-                nrm[i, k] = np.nan
-            continue
-        out_t[i] = dot(sub(p, oi), di)
+        q, _, p, n = closest_hit(sph_c, sph_r, sph_sign, p0, e1, e2, tn, n_tri, oi, di,
+                                 np.float64(tfar[i]), prim[i], np.float64(u[i]),
+                                 np.float64(v[i]))
+        out_p[i] = q
+        out_t[i] = dot(sub(p, oi), di) if q >= 0 else np.inf
         for k in range(3):
             pos[i, k] = p[k]
             nrm[i, k] = n[k]
@@ -454,10 +470,5 @@ def _finish_hits(G, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm):
 def _spheres_block_many(G, a, d, tmax, out):
     sph_c, sph_r = G.sph_c, G.sph_r
     for i in range(a.shape[0]):
-        o = (a[i, 0], a[i, 1], a[i, 2])
-        di = (d[i, 0], d[i, 1], d[i, 2])
-        out[i] = False
-        for k in range(sph_r.shape[0]):
-            if ray_sphere(sph_c[k, 0], sph_c[k, 1], sph_c[k, 2], sph_r[k], o, di) < tmax[i]:
-                out[i] = True
-                break
+        out[i] = spheres_block(sph_c, sph_r, (a[i, 0], a[i, 1], a[i, 2]),
+                               (d[i, 0], d[i, 1], d[i, 2]), tmax[i])

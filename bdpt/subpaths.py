@@ -54,7 +54,7 @@ from .camera import (
     camera_tuple,
 )
 from .dimensions import eye_pair, light_pair
-from .geometry import EMBREEX_TFAR, offset_origin, ray_sphere, sphere_point
+from .geometry import EMBREEX_TFAR, closest_hit, offset_origin
 from .lights import (
     emission_pdf,
     emission_sample,
@@ -196,35 +196,18 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
     sc, sr, ss, sph_mat = G.sph_c, G.sph_r, G.sph_sign, G.sph_mat
     mat_type, mat_rgb, mat_ior = G.mat_type, G.mat_rgb, G.mat_ior
     n_tri, eps = G.n_tri, G.eps
-    n_sph = sr.shape[0]
     for j in range(lo, hi):
         i = rows[j]
         ract[i] = False
         o = (ro[i, 0], ro[i, 1], ro[i, 2])
         d = (rd[i, 0], rd[i, 1], rd[i, 2])
         # closest hit: Embree's triangle or a nearer sphere
-        best = np.float64(tfar[j]) if prim_tri[j] >= 0 else np.inf
-        k_best = -1
-        for k in range(n_sph):
-            t = ray_sphere(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], o, d)
-            if t < best:
-                best = t
-                k_best = k
-        if k_best >= 0:
-            k = k_best
-            p, nn = sphere_point(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], ss[k], o, d, best)
-            prim = n_tri + k
-            m = sph_mat[k]
-        elif prim_tri[j] >= 0:
-            q = prim_tri[j]
-            a, b = np.float64(bu[j]), np.float64(bv[j])
-            p = (p0[q, 0] + a * e1[q, 0] + b * e2[q, 0], p0[q, 1] + a * e1[q, 1] + b * e2[q, 1],
-                 p0[q, 2] + a * e1[q, 2] + b * e2[q, 2])
-            nn = (tn[q, 0], tn[q, 1], tn[q, 2])
-            prim = q
-            m = tri_mat[q]
-        else:
+        prim, _, p, nn = closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d,
+                                     np.float64(tfar[j]), prim_tri[j], np.float64(bu[j]),
+                                     np.float64(bv[j]))
+        if prim < 0:
             continue
+        m = tri_mat[prim] if prim < n_tri else sph_mat[prim - n_tri]
         v = cnt[i]
         prev = (pos[i, v - 1, 0], pos[i, v - 1, 1], pos[i, v - 1, 2])
         n_prev = (nrm[i, v - 1, 0], nrm[i, v - 1, 1], nrm[i, v - 1, 2])
