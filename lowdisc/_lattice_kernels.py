@@ -27,8 +27,8 @@ def rank1_rows(n, z, out):
     inv_n = 1.0 / n_f
     narrow = d < _NARROW
     # step[j, l] = l z_j mod n, so a run's numerators are (start + step) mod n.
-    step = np.empty((d, _RUN + 1), np.int64)
-    for j in range(d):
+    step = np.empty((d if narrow else 0, _RUN + 1), np.int64)
+    for j in range(step.shape[0]):
         v = 0
         for l in range(_RUN + 1):
             step[j, l] = v
