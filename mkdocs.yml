@@ -82,6 +82,7 @@ nav:
       - Discrepancy: theory/discrepancy.md
       - Light transport: theory/rendering.md
   - Gallery: gallery.md
+  - The paper's experiments: reproduction/index.md
   - Command line: cli.md
   - Testing your samplers: testing.md
   - API reference:
