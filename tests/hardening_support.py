@@ -10,6 +10,8 @@ number silently cast to real (numpy's ComplexWarning) is an error.
 from __future__ import annotations
 
 import contextlib
+import io
+import os
 import resource
 import signal
 import warnings
@@ -73,3 +75,25 @@ def guarded(seconds: int = HANG_SECONDS, ignore: tuple = ()):
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
+
+
+def run_command_line(where, thunk):
+    """``thunk()`` (a command line's ``main``, returning its exit status) run in the
+    directory ``where`` with stdout and stderr captured; returns ``(status, stderr)``."""
+    cwd = os.getcwd()
+    os.chdir(where)
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = thunk()
+    finally:
+        os.chdir(cwd)
+    return code, err.getvalue()
+
+
+def assert_clean_exit(code, err: str) -> None:
+    """Exit status 0, or 2 with a message and no traceback."""
+    assert code in (0, 2), (code, err)
+    assert "Traceback" not in err
+    if code == 2:
+        assert err.strip(), "a failure must say why"

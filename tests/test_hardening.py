@@ -21,8 +21,10 @@ import numpy as np
 import pytest
 from hardening_support import (
     HANG_SECONDS,
+    assert_clean_exit,
     bounded_memory,  # noqa: F401  (an autouse fixture)
     guarded,
+    run_command_line,
 )
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -749,24 +751,9 @@ _CLI_WORDS = ["points", "discrepancy", *cli.METHODS, "sobol", "-n", "-d", "--out
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.lists(st.one_of(st.sampled_from(_CLI_WORDS), st.text(max_size=6)), max_size=9))
 def test_command_line_never_crashes(tmp_path_factory, argv):
-    import contextlib
-    import io
-    import os
-
     from lowdisc.cli import main
 
     where = tmp_path_factory.mktemp("cli")
     np.save(where / "pts.npy", lowdisc.halton(8, 2))
     (where / "bad.csv").write_text("0.1,zero\n")
-    cwd = os.getcwd()
-    os.chdir(where)
-    out, err = io.StringIO(), io.StringIO()
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = call_raising(lambda: main(argv))
-    finally:
-        os.chdir(cwd)
-    assert code in (0, 2), (code, err.getvalue())
-    assert "Traceback" not in err.getvalue()
-    if code == 2:
-        assert err.getvalue().strip(), "a failure must say why"
+    assert_clean_exit(*run_command_line(where, lambda: call_raising(lambda: main(argv))))

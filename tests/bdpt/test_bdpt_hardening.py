@@ -13,8 +13,6 @@ machine. Almost every example fails in validation, before any render.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import os
 import warnings
@@ -23,8 +21,10 @@ import numpy as np
 import pytest
 import trimesh
 from hardening_support import (
+    assert_clean_exit,
     bounded_memory,  # noqa: F401  (an autouse fixture)
     guarded,
+    run_command_line,
 )
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
@@ -641,18 +641,11 @@ def test_command_line_never_crashes(tmp_path_factory, argv):
         i = argv.index("render") + 1
         argv = argv[:i] + ["--spp", "1", "--width", "2", "--height", "2", "--kmax", "1",
                            "-q"] + argv[i:]
-    cwd = os.getcwd()
-    os.chdir(where)
-    out, err = io.StringIO(), io.StringIO()
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code, _ = call(main, argv, errors=())
-            except SystemExit as e:
-                code = e.code
-    finally:
-        os.chdir(cwd)
-    assert code in (0, 2), (code, err.getvalue())
-    assert "Traceback" not in err.getvalue()
-    if code == 2:
-        assert err.getvalue().strip(), "a failure must say why"
+
+    def invoke():
+        try:
+            return call(main, argv, errors=())[0]
+        except SystemExit as e:
+            return e.code
+
+    assert_clean_exit(*run_command_line(where, invoke))
