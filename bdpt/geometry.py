@@ -62,19 +62,10 @@ _POOLS: dict[int, ThreadPoolExecutor] = {}
 _POOL_LOCK = threading.Lock()
 
 
-def run_split(fn, n: int, threads: int):
-    """Call ``fn(lo, hi)`` on ``threads`` contiguous parts of ``range(n)`` concurrently;
-    results in order. ``fn`` must release the GIL to gain anything (Numba ``nogil``
-    kernels and embreex do)."""
-    parts = max(1, min(threads, n // 1024 if n >= 2048 else 1))
-    if parts == 1:
-        return [fn(0, n)]
-    bounds = [n * k // parts for k in range(parts + 1)]
-    # the calling thread takes the first part itself: one wake-up fewer per call
-    pool = _pool(parts - 1)
-    futures = [pool.submit(fn, bounds[k], bounds[k + 1]) for k in range(1, parts)]
-    first = fn(bounds[0], bounds[1])
-    return [first] + [f.result() for f in futures]
+def _split_chunk(n: int, threads: int) -> int:
+    """A chunk that splits ``n`` rays evenly over ``threads``, in parts of at least 1024
+    (fewer rays are not worth a thread)."""
+    return max(1024, -(-n // threads))
 
 
 def _pool(workers: int) -> ThreadPoolExecutor:
@@ -272,8 +263,7 @@ class Geometry:
             _, prim[lo:hi], u[lo:hi], v[lo:hi] = self.trace_hits(o32[lo:hi], d32[lo:hi],
                                                                  tfar[lo:hi])
 
-        if n:
-            run_split(part, n, self.threads)
+        run_chunks(part, n, self.threads, _split_chunk(n, self.threads))
         tfar[prim < 0] = _NO_HIT
         return tfar, prim, u, v
 
@@ -285,8 +275,7 @@ class Geometry:
         def part(lo, hi):
             blocked[lo:hi] = self.trace_occluded(o32[lo:hi], d32[lo:hi], tfar32[lo:hi]) >= 0
 
-        if n:
-            run_split(part, n, self.threads)
+        run_chunks(part, n, self.threads, _split_chunk(n, self.threads))
         return blocked
 
     # ---- float64 queries for tests and checks -------------------------------------------
@@ -410,8 +399,8 @@ def closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d, t_tri, q_tri, bu, bv):
     """The nearest surface along the ray o + t d (d unit): Embree's triangle ``q_tri`` (-1
     for none) at ``t_tri`` with barycentrics ``bu, bv``, or a nearer analytic sphere.
 
-    Returns ``(prim, t, position, normal)``: ``prim`` indexes triangles then spheres
-    (``n_tri + k``), -1 with t = inf and NaN position and normal when nothing is hit.
+    Returns ``(prim, position, normal)``: ``prim`` indexes triangles then spheres
+    (``n_tri + k``), -1 with NaN position and normal when nothing is hit.
     """
     best = t_tri if q_tri >= 0 else np.inf
     k_best = -1
@@ -423,13 +412,13 @@ def closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d, t_tri, q_tri, bu, bv):
     if k_best >= 0:
         k = k_best
         p, n = sphere_point(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], ss[k], o, d, best)
-        return n_tri + k, best, p, n
+        return n_tri + k, p, n
     if q_tri >= 0:
         q = q_tri
         p = (p0[q, 0] + bu * e1[q, 0] + bv * e2[q, 0], p0[q, 1] + bu * e1[q, 1] + bv * e2[q, 1],
              p0[q, 2] + bu * e1[q, 2] + bv * e2[q, 2])
-        return q, best, p, (tn[q, 0], tn[q, 1], tn[q, 2])
-    return -1, np.inf, (np.nan, np.nan, np.nan), (np.nan, np.nan, np.nan)
+        return q, p, (tn[q, 0], tn[q, 1], tn[q, 2])
+    return -1, (np.nan, np.nan, np.nan), (np.nan, np.nan, np.nan)
 
 
 @jit(inline="always")
@@ -456,9 +445,8 @@ def _finish_hits(G, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm):
     for i in range(o.shape[0]):
         oi = (o[i, 0], o[i, 1], o[i, 2])
         di = (d[i, 0], d[i, 1], d[i, 2])
-        q, _, p, n = closest_hit(sph_c, sph_r, sph_sign, p0, e1, e2, tn, n_tri, oi, di,
-                                 np.float64(tfar[i]), prim[i], np.float64(u[i]),
-                                 np.float64(v[i]))
+        q, p, n = closest_hit(sph_c, sph_r, sph_sign, p0, e1, e2, tn, n_tri, oi, di,
+                              np.float64(tfar[i]), prim[i], np.float64(u[i]), np.float64(v[i]))
         out_p[i] = q
         out_t[i] = dot(sub(p, oi), di) if q >= 0 else np.inf
         for k in range(3):

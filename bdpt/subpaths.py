@@ -202,9 +202,8 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
         o = (ro[i, 0], ro[i, 1], ro[i, 2])
         d = (rd[i, 0], rd[i, 1], rd[i, 2])
         # closest hit: Embree's triangle or a nearer sphere
-        prim, _, p, nn = closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d,
-                                     np.float64(tfar[j]), prim_tri[j], np.float64(bu[j]),
-                                     np.float64(bv[j]))
+        prim, p, nn = closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d, np.float64(tfar[j]),
+                                  prim_tri[j], np.float64(bu[j]), np.float64(bv[j]))
         if prim < 0:
             continue
         m = tri_mat[prim] if prim < n_tri else sph_mat[prim - n_tri]

@@ -28,20 +28,18 @@ without the Mitsuba comparison). Mitsuba is optional
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 import os
 import platform
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 import bdpt
-from bdpt.geometry import Geometry, default_threads
+from bdpt.geometry import Geometry, default_threads, run_chunks
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import result_path  # noqa: E402
@@ -61,21 +59,19 @@ class _Recorder:
         self._orig = (Geometry.trace_hits, Geometry.trace_occluded)
         rec = self
 
-        def hits(geo, o32, d32, t32):
-            rec.calls.append(("intersect", o32.copy(), d32.copy(), None))
-            c0 = time.thread_time()
-            out = rec._orig[0](geo, o32, d32, t32)
-            rec.cpu.append(time.thread_time() - c0)
-            return out
+        def recording(kind, query):
+            def recorded(geo, o32, d32, t32):
+                # closest-hit queries start from EMBREEX_TFAR: only occlusion distances vary
+                rec.calls.append((kind, o32.copy(), d32.copy(),
+                                  t32.copy() if kind == "occluded" else None))
+                c0 = time.thread_time()
+                out = query(geo, o32, d32, t32)
+                rec.cpu.append(time.thread_time() - c0)
+                return out
+            return recorded
 
-        def occluded(geo, o32, d32, t32):
-            rec.calls.append(("occluded", o32.copy(), d32.copy(), t32.copy()))
-            c0 = time.thread_time()
-            out = rec._orig[1](geo, o32, d32, t32)
-            rec.cpu.append(time.thread_time() - c0)
-            return out
-
-        Geometry.trace_hits, Geometry.trace_occluded = hits, occluded
+        Geometry.trace_hits = recording("intersect", self._orig[0])
+        Geometry.trace_occluded = recording("occluded", self._orig[1])
         return self
 
     def __exit__(self, *exc):
@@ -102,24 +98,17 @@ def _raw_embree(geo, calls, threads):
         work_list += [(kind, o[a:a + _RAW_CALL], d[a:a + _RAW_CALL],
                        None if t is None else t[a:a + _RAW_CALL])
                       for a in range(0, o.shape[0], _RAW_CALL)]
-    ticket = itertools.count()
 
-    def work():
-        while (k := next(ticket)) < len(work_list):
-            kind, o, d, t = work_list[k]
-            if kind == "intersect":
-                emb.run(o, d, output=1)
-            else:
-                emb.run(o, d, dists=t, query="OCCLUDED")
+    def trace(lo, hi):  # one call: run_chunks hands out work items one at a time
+        kind, o, d, t = work_list[lo]
+        if kind == "intersect":
+            emb.run(o, d, output=1)
+        else:
+            emb.run(o, d, dists=t, query="OCCLUDED")
 
     rays = sum(c[1].shape[0] for c in calls)
     t0, c0 = time.perf_counter(), time.process_time()
-    workers = [threading.Thread(target=work) for _ in range(threads - 1)]
-    for w in workers:
-        w.start()
-    work()
-    for w in workers:
-        w.join()
+    run_chunks(trace, len(work_list), threads, 1)
     return rays, time.perf_counter() - t0, time.process_time() - c0
 
 
