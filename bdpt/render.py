@@ -29,7 +29,7 @@ from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, default_threads, run_chunks
 from .scene import Scene, load_scene
-from .subpaths import RayState, Walk, allocate, gather_rays, start, step, storage_bytes
+from .subpaths import RayState, Walk, allocate, gather_rays, start, step
 
 __all__ = ["RenderResult", "render"]
 
@@ -129,20 +129,37 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int) -> N
     # bytes a sample holds: an eye subpath of kmax + 1 vertices, a light subpath of kmax,
     # the tracer's buffers for slot_count(kmax) strategies, and the sampler's coordinates
     # twice (this batch's and the next one's)
-    per_sample = (storage_bytes(kmax + 1) + storage_bytes(kmax)
-                  + _Tracer.storage_bytes(slot_count(kmax)) + 2 * 8 * dims_needed(kmax))
+    per_sample = _sample_bytes(kmax + 1, kmax, slot_count(kmax)) + 2 * 8 * dims_needed(kmax)
     check_output_size(n, per_sample, itemsize=1,
                       what="path storage (samples a batch, bytes a sample)",
                       hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
 
 
 def _leaves(tree):
-    """The arrays of a nest of dicts, lists and tuples."""
+    """The arrays of a nest of dicts, lists and tuples (anything else is skipped)."""
     if isinstance(tree, np.ndarray):
         yield tree
-    else:
+    elif isinstance(tree, (dict, list, tuple)):
         for item in (tree.values() if isinstance(tree, dict) else tree):
             yield from _leaves(item)
+
+
+def _sample_bytes(eye_vertices: int, light_vertices: int, slots: int) -> int:
+    """Bytes one sample holds in a tracer: its eye and light subpaths
+    (:func:`~bdpt.subpaths.allocate`) and the tracer's buffers (``_Tracer._buffers``).
+
+    Each is linear in the vertices or slots, so it is sized from storage for one sample
+    of one and of two, and a huge kmax is priced without being allocated.
+    """
+    def linear(arrays_for, k):
+        one, two = (sum(a.nbytes for a in _leaves(arrays_for(v))) for v in (1, 2))
+        return one + (k - 1) * (two - one)
+
+    def subpath(v):
+        return allocate(1, v)
+
+    return (linear(subpath, eye_vertices) + linear(subpath, light_vertices)
+            + linear(lambda s: _Tracer._buffers(1, s), slots))
 
 
 def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.ndarray:
@@ -375,16 +392,6 @@ class _Tracer:
             "rays": (np.zeros(2 * batch, np.int64), np.zeros((2 * batch, 3), np.float32),
                      np.zeros((2 * batch, 3), np.float32), np.zeros(2 * batch, np.float32)),
         }
-
-    @classmethod
-    def storage_bytes(cls, S):
-        """Bytes :meth:`_buffers` takes per sample with ``S`` slots, sized from one sample
-        of one and of two slots (it is linear in both), so nothing large is allocated."""
-        def size(slots):
-            return sum(a.nbytes for a in _leaves(cls._buffers(1, slots)))
-
-        one, two = size(1), size(2)
-        return one + (S - 1) * (two - one)
 
     def trace(self, ids, P, next_ids=None, before=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns

@@ -63,7 +63,7 @@ from .lights import (
     triangle_point,
 )
 
-__all__ = ["RayState", "Walk", "allocate", "storage_bytes"]
+__all__ = ["RayState", "Walk", "allocate"]
 
 Walk = namedtuple("Walk", ["pos", "nrm", "prim", "beta", "pf", "pr", "rt", "dl", "wp", "cp",
                            "cnt"])
@@ -80,16 +80,6 @@ def allocate(n: int, vertices: int) -> tuple[Walk, RayState]:
     rays = RayState(np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)),
                     np.zeros(n, np.bool_))
     return walk, rays
-
-
-def storage_bytes(vertices: int) -> int:
-    """Bytes :func:`allocate` takes per subpath of up to ``vertices`` vertices.
-
-    Sized from the storage of one subpath of one and of two vertices (it is linear in
-    the vertex count), so that a huge ``vertices`` is priced without being allocated.
-    """
-    one, two = (sum(a.nbytes for part in allocate(1, v) for a in part) for v in (1, 2))
-    return one + (vertices - 1) * (two - one)
 
 
 @jit

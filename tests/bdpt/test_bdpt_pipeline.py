@@ -135,24 +135,16 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     # render's memory check sizes a sample from the storage definitions; a field added to
     # the subpaths or the tracer's buffers without it would make this fail.
     render_module = sys.modules["bdpt.render"]
-    from bdpt.subpaths import storage_bytes
+    leaves = render_module._leaves
 
     n = 37
     tr = _tracer("glass_sphere", n, kmax=kmax)
-    arrays = [*tr.E, *tr.ER, *tr.L, *tr.LR, *render_module._leaves(tr.results), tr.need,
+    arrays = [*tr.E, *tr.ER, *tr.L, *tr.LR, *leaves(tr.results), tr.need,
               tr.so32, tr.sd32, tr.st32, tr.rows, tr.o32, tr.d32, tr.tf32]
     held = sum(a.nbytes for a in arrays)
-    assert held == n * (storage_bytes(tr.max_eye) + storage_bytes(tr.max_light)
-                        + render_module._Tracer.storage_bytes(tr.slots))
+    assert held == n * render_module._sample_bytes(tr.max_eye, tr.max_light, tr.slots)
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
     # every array the tracer holds is counted (none missed in the list above)
-    def arrays_in(x):
-        if isinstance(x, np.ndarray):
-            yield x
-        elif isinstance(x, (tuple, list, dict)):
-            for item in (x.values() if isinstance(x, dict) else x):
-                yield from arrays_in(item)
-
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
-             for a in arrays_in(v)}
+             for a in leaves(v)}
     assert owned <= {id(a) for a in arrays} | {id(tr.enabled)}
