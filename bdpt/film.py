@@ -260,9 +260,12 @@ def load_image(path) -> tuple[np.ndarray, np.ndarray | None]:
 
 
 def _loaded(arr, path) -> np.ndarray:
-    if not isinstance(arr, np.ndarray) or arr.dtype.kind not in "biuf" or arr.ndim != 3 \
-            or arr.shape[2] != 3:
-        what = f"shape {arr.shape}, dtype {arr.dtype}" if isinstance(arr, np.ndarray) \
-            else type(arr).__name__
-        raise ValueError(f"'{path}' does not hold an (H, W, 3) image; got {what}")
-    return arr.astype(np.float64, copy=False)
+    """A loaded array as :func:`_image` checks images, every failure a ValueError naming
+    the file."""
+    if not isinstance(arr, np.ndarray):
+        raise ValueError(f"'{path}' does not hold an (H, W, 3) image; got "
+                         f"{type(arr).__name__}")
+    try:
+        return _image(arr, "it", allow_empty=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"'{path}' does not hold an (H, W, 3) image: {exc}") from None
