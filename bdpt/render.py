@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import queue
 import time
+from collections import namedtuple
 from pathlib import Path
 
 import numba
@@ -33,8 +35,23 @@ from .subpaths import RayState, Walk, allocate, gather_rays, start, step
 
 __all__ = ["RenderResult", "render"]
 
-_DEFAULT_BATCH = 1 << 13  # 8192 samples (33 MiB of storage at kmax = 6)
-_CHUNK = 1 << 10  # samples a thread takes at a time: 8 chunks a batch even out two threads
+_CHUNK = 1 << 10  # samples a thread takes at a time
+# Without a batch_size, a batch takes as many samples as fit in _BATCH_BYTES, from
+# _MIN_BATCH (chunks enough to even out two threads) to _MAX_BATCH: every batch ends with
+# a thread waiting for the others' last chunk, so fewer batches waste less (32768 samples
+# measured about 5 % faster than 8192 on two threads, 65536 slower again).
+_BATCH_BYTES = 64 << 20
+_MIN_BATCH = 8 * _CHUNK
+_MAX_BATCH = 1 << 15
+
+#: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`)
+#: and the tracer's buffers for them (``_Tracer._chunk_buffers``).
+_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "need", "shadow", "rays"])
+
+
+def _store_sets(threads: int, batch: int, chunk: int) -> int:
+    """Chunks a tracer can have in flight: one a thread, and no more than a batch has."""
+    return max(1, min(threads, -(-batch // chunk)))
 
 
 @dataclasses.dataclass
@@ -119,20 +136,35 @@ def _positive(value, name):
     return int(value)
 
 
-def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int) -> None:
-    """Fail before allocating when the film or the path storage of a batch would not fit
+def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, threads: int,
+                  chunk: int = _CHUNK) -> None:
+    """Fail before allocating when the film or the path storage of a render would not fit
     (OutputTooLargeError, a ValueError): a huge width or kmax is a clear error, not an
     attempt to allocate terabytes."""
     check_output_size(height, width, 3, itemsize=4 * 8, what="film (four float64 images)",
                       hint="render fewer pixels (width, height)")
     n = min(batch, width * height * spp)
-    # bytes a sample holds: an eye subpath of kmax + 1 vertices, a light subpath of kmax,
-    # the tracer's buffers for slot_count(kmax) strategies, and the sampler's coordinates
-    # twice (this batch's and the next one's)
-    per_sample = _sample_bytes(kmax + 1, kmax, slot_count(kmax)) + 2 * 8 * dims_needed(kmax)
-    check_output_size(n, per_sample, itemsize=1,
-                      what="path storage (samples a batch, bytes a sample)",
+    c = min(chunk, n)
+    # a chunk in flight holds an eye subpath of kmax + 1 vertices, a light subpath of kmax
+    # and the buffers for its rays
+    chunk_bytes = (_store_sets(threads, n, c) * c
+                   * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)))
+    check_output_size(n * _batch_bytes(kmax) + chunk_bytes, itemsize=1,
+                      what="path storage (bytes)",
                       hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
+
+
+def _batch_bytes(kmax: int) -> int:
+    """Bytes a sample of a batch holds: its contributions to slot_count(kmax) strategies
+    and its sampler coordinates, twice (the batch traced and the one before or after)."""
+    return _batch_sample_bytes(slot_count(kmax)) + 2 * 8 * dims_needed(kmax)
+
+
+def _default_batch(kmax: int) -> int:
+    """Samples a batch when ``batch_size`` is not given: a whole number of chunks, as many
+    as fit in ``_BATCH_BYTES``, within ``_MIN_BATCH .. _MAX_BATCH``."""
+    fit = _BATCH_BYTES // _batch_bytes(kmax) // _CHUNK * _CHUNK
+    return max(_MIN_BATCH, min(_MAX_BATCH, fit))
 
 
 def _leaves(tree):
@@ -144,22 +176,26 @@ def _leaves(tree):
             yield from _leaves(item)
 
 
-def _sample_bytes(eye_vertices: int, light_vertices: int, slots: int) -> int:
-    """Bytes one sample holds in a tracer: its eye and light subpaths
-    (:func:`~bdpt.subpaths.allocate`) and the tracer's buffers (``_Tracer._buffers``).
+def _linear_bytes(arrays_for, k: int) -> int:
+    """Bytes of the arrays ``arrays_for(k)`` makes, for storage linear in ``k``: sized from
+    ``k`` = 1 and 2, so that a huge kmax is priced without being allocated."""
+    one, two = (sum(a.nbytes for a in _leaves(arrays_for(v))) for v in (1, 2))
+    return one + (k - 1) * (two - one)
 
-    Each is linear in the vertices or slots, so it is sized from storage for one sample
-    of one and of two, and a huge kmax is priced without being allocated.
-    """
-    def linear(arrays_for, k):
-        one, two = (sum(a.nbytes for a in _leaves(arrays_for(v))) for v in (1, 2))
-        return one + (k - 1) * (two - one)
 
+def _batch_sample_bytes(slots: int) -> int:
+    """Bytes one sample of a batch holds in a tracer (``_Tracer._batch_buffers``)."""
+    return _linear_bytes(lambda s: _Tracer._batch_buffers(1, s), slots)
+
+
+def _chunk_sample_bytes(eye_vertices: int, light_vertices: int, slots: int) -> int:
+    """Bytes one sample of a chunk in flight holds in a tracer: its eye and light subpaths
+    (:func:`~bdpt.subpaths.allocate`) and its buffers (``_Tracer._chunk_buffers``)."""
     def subpath(v):
         return allocate(1, v)
 
-    return (linear(subpath, eye_vertices) + linear(subpath, light_vertices)
-            + linear(lambda s: _Tracer._buffers(1, s), slots))
+    return (_linear_bytes(subpath, eye_vertices) + _linear_bytes(subpath, light_vertices)
+            + _linear_bytes(lambda s: _Tracer._chunk_buffers(1, s), slots))
 
 
 def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.ndarray:
@@ -258,7 +294,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         shown = ", ".join(repr(h) for h in HEURISTICS)
         raise ValueError(f"{heuristic!r} is not a valid heuristic. It must be one of {{{shown}}}")
     threads = default_threads() if threads is None else _positive(threads, "threads")
-    batch = _DEFAULT_BATCH if batch_size is None else _positive(batch_size, "batch_size")
+    batch = _default_batch(kmax) if batch_size is None else _positive(batch_size, "batch_size")
 
     if isinstance(sampler, str):
         spp = 16 if spp is None else _positive(spp, "spp")
@@ -273,7 +309,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
     else:
         raise TypeError(f"sampler must be a name from lowdisc.samplers.NAMES or a sampler; "
                         f"got {sampler!r}")
-    _check_memory(width, height, spp, kmax, batch)
+    _check_memory(width, height, spp, kmax, batch, threads)
     on = enabled_strategies(kmax, bool(light_tracing), strategies)
 
     geo = Geometry(scene, threads=threads)
@@ -342,13 +378,14 @@ class _Tracer:
     A batch is cut into chunks of ``chunk`` consecutive samples, and each thread takes
     the next chunk when done with one: a chunk's subpaths are walked depth by depth (one
     Embree call per depth for its eye and light rays), then connected (one occlusion call),
-    all on one thread, so the chunk's storage stays in that core's caches and no thread
-    waits for the other between depths. Every ray buffer is written in float32 by the
-    kernels themselves, in a region of its own per chunk. The calling thread also
-    computes the sampler's coordinates of the next batch and adds the batch before to the
-    film (serially, so that contributions are added in the same order whatever the thread
-    count) while the other threads trace: the batches' results alternate between two
-    sets of storage.
+    all on one thread, and no thread waits for the other between depths. The subpaths and
+    ray buffers a chunk needs are a chunk's worth of storage taken from a pool, one set per
+    thread: they stay in that core's caches, and do not grow with the batch, which holds
+    only its contributions (and the sampler's coordinates). Every ray buffer is written in
+    float32 by the kernels themselves. The calling thread also computes the sampler's
+    coordinates of the next batch and adds the batch before to the film (serially, so
+    that contributions are added in the same order whatever the thread count) while the
+    other threads trace: the batches' results alternate between two sets of storage.
     """
 
     def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch,
@@ -360,38 +397,49 @@ class _Tracer:
         self.heuristic = heuristic
         self.threads = threads
         self.batch = batch
-        self.chunk = chunk
+        self.chunk = min(chunk, batch)
         self.dims = dims_needed(kmax)
         ts, ss = np.nonzero(enabled.T)  # (t, s) pairs of enabled strategies
         self.max_eye = int(ts.max())
         self.max_light = int(ss.max())
         self.slots = slot_count(kmax)
-        self.E, self.ER = allocate(batch, self.max_eye)
-        self.L, self.LR = allocate(batch, max(self.max_light, 1))
-        buffers = self._buffers(batch, self.slots)
-        self.results = buffers["results"]
+        self.results = self._batch_buffers(batch, self.slots)["results"]
         self._turn = 0
-        self.need = buffers["need"]
-        self.so32, self.sd32, self.st32 = buffers["shadow"]
-        self.rows, self.o32, self.d32, self.tf32 = buffers["rays"]
+        # one chunk's storage per thread that can be tracing at once (run_chunks starts
+        # no more threads than it has chunks), so taking a set never waits
+        self.stores = [self._store(self.chunk)
+                       for _ in range(_store_sets(threads, batch, self.chunk))]
+        self._free = queue.SimpleQueue()
+        for store in self.stores:
+            self._free.put(store)
         self.rays = 0
         self.invalid = 0
         self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
 
     @staticmethod
-    def _buffers(batch, S):
-        """The tracer's own storage for ``batch`` samples of ``S`` strategy slots."""
+    def _batch_buffers(batch, S):
+        """A batch's storage for ``batch`` samples of ``S`` strategy slots."""
+        # two sets: one being traced, one (the batch before) being added to the film
+        return {"results": [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
+                             np.zeros(batch, np.int32)) for _ in range(2)]}
+
+    @staticmethod
+    def _chunk_buffers(chunk, S):
+        """A chunk's buffers besides its subpaths, for ``chunk`` samples of ``S`` slots."""
         return {
-            # two sets: one being traced, one (the batch before) being added to the film
-            "results": [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
-                         np.zeros(batch, np.int32)) for _ in range(2)],
-            "need": np.zeros((batch, S), np.bool_),
+            "need": np.zeros((chunk, S), np.bool_),
             # up to one shadow ray a slot, and one eye and one light ray a sample
-            "shadow": (np.zeros((batch * S, 3), np.float32),
-                       np.zeros((batch * S, 3), np.float32), np.zeros(batch * S, np.float32)),
-            "rays": (np.zeros(2 * batch, np.int64), np.zeros((2 * batch, 3), np.float32),
-                     np.zeros((2 * batch, 3), np.float32), np.zeros(2 * batch, np.float32)),
+            "shadow": (np.zeros((chunk * S, 3), np.float32),
+                       np.zeros((chunk * S, 3), np.float32), np.zeros(chunk * S, np.float32)),
+            "rays": (np.zeros(2 * chunk, np.int64), np.zeros((2 * chunk, 3), np.float32),
+                     np.zeros((2 * chunk, 3), np.float32), np.zeros(2 * chunk, np.float32)),
         }
+
+    def _store(self, n):
+        """Storage for tracing ``n`` samples at once: their subpaths and buffers."""
+        E, ER = allocate(n, self.max_eye)
+        L, LR = allocate(n, max(self.max_light, 1))
+        return _Store(E, ER, L, LR, **self._chunk_buffers(n, self.slots))
 
     def trace(self, ids, P, next_ids=None, before=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns
@@ -408,13 +456,16 @@ class _Tracer:
             u = ahead[1]
         else:
             u = self._samples(pixel, index)
-        E, ER, L, LR = self._views(n)
         contrib, target, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
         def part(lo, hi):
-            return (self._walk(pixel, u, E, ER, L, LR, lo, hi)
-                    + self._connect(pixel, E, L, lo, hi, contrib, target, bad))
+            store = self._free.get()
+            try:
+                return self._trace(store, pixel[lo:hi], u[lo:hi], contrib[lo:hi],
+                                   target[lo:hi], bad[lo:hi])
+            finally:
+                self._free.put(store)
 
         def first():
             if before is not None:
@@ -434,12 +485,12 @@ class _Tracer:
         accumulate(contrib, target, first_pass, index, buf)
 
     def walk(self, pixel, index):
-        """The eye and light subpaths of samples (pixel, index), depth by depth; views of
-        the tracer's storage, valid until the next call."""
+        """The eye and light subpaths of samples (pixel, index), depth by depth, in
+        storage of their own (one chunk of them all, on this thread)."""
         u = self._samples(pixel, index)
-        E, ER, L, LR = self._views(pixel.size)
-        self.rays += sum(run_chunks(lambda lo, hi: self._walk(pixel, u, E, ER, L, LR, lo, hi),
-                                    pixel.size, self.threads, self.chunk))
+        store = self._store(pixel.size)
+        self.rays += self._walk(store, pixel, u)
+        E, _, L, _ = self._views(store, pixel.size)
         return E, L
 
     def _samples(self, pixel, index):
@@ -453,37 +504,45 @@ class _Tracer:
         finally:
             numba.set_num_threads(before)
 
-    def _views(self, n):
-        """Views of the subpath storage for ``n`` samples."""
-        return (Walk(*(a[:n] for a in self.E)), RayState(*(a[:n] for a in self.ER)),
-                Walk(*(a[:n] for a in self.L)), RayState(*(a[:n] for a in self.LR)))
+    @staticmethod
+    def _views(store, n):
+        """Views of a store's subpaths for its first ``n`` samples: E, ER, L, LR."""
+        return (Walk(*(a[:n] for a in store.E)), RayState(*(a[:n] for a in store.ER)),
+                Walk(*(a[:n] for a in store.L)), RayState(*(a[:n] for a in store.LR)))
 
-    def _walk(self, pixel, u, E, ER, L, LR, lo, hi):
-        """Subpaths ``lo .. hi``, from their first vertices to their last; returns the
-        number of rays traced."""
+    def _trace(self, store, pixel, u, contrib, target, bad):
+        """Walk and connect one chunk of samples (``pixel``, ``u`` and the results are
+        the chunk's own rows) in ``store``; returns the number of rays traced."""
+        return (self._walk(store, pixel, u)
+                + self._connect(store, pixel, contrib, target, bad))
+
+    def _walk(self, store, pixel, u):
+        """The subpaths of ``pixel.size`` samples, from their first vertices to their
+        last; returns the number of rays traced."""
         G, cam, me, ml = self.G, self.cam.array, self.max_eye, self.max_light
-        start(G, cam, pixel, u, E, ER, L, LR, me, ml, lo, hi)
-        # this chunk's region of the ray buffers: up to one eye and one light ray a path
-        a, b = 2 * lo, 2 * hi
-        rows, o32, d32, tf32 = self.rows[a:b], self.o32[a:b], self.d32[a:b], self.tf32[a:b]
-        ne, m = gather_rays(ER, LR, lo, hi, rows, o32, d32, tf32)
+        n = pixel.size
+        E, ER, L, LR = self._views(store, n)
+        start(G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n)
+        # up to one eye and one light ray a path
+        rows, o32, d32, tf32 = store.rays
+        ne, m = gather_rays(ER, LR, 0, n, rows, o32, d32, tf32)
         rays = 0
         while m:
             rays += m
             tfar, prim, bu, bv = self.geo.trace_hits(o32[:m], d32[:m], tf32[:m])
-            ne, m = step(G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR, me, ml, lo,
-                         hi, o32, d32, tf32)
+            ne, m = step(G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR, me, ml, 0,
+                         n, o32, d32, tf32)
         return rays
 
-    def _connect(self, pixel, E, L, lo, hi, contrib, target, bad):
-        """Every strategy of paths ``lo .. hi`` and their shadow rays; returns the number
-        of rays traced."""
-        S = self.slots
-        a, b = lo * S, hi * S  # this chunk's region: up to one shadow ray a slot
-        o32, d32, t32 = self.so32[a:b], self.sd32[a:b], self.st32[a:b]
+    def _connect(self, store, pixel, contrib, target, bad):
+        """Every strategy of the samples walked in ``store`` and their shadow rays;
+        returns the number of rays traced."""
+        n = pixel.size
+        E, _, L, _ = self._views(store, n)
+        o32, d32, t32 = store.shadow  # up to one shadow ray a slot
         m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, pixel,
-                    E, L, lo, hi, contrib, target, self.need, o32, d32, t32, bad)
+                    E, L, 0, n, contrib, target, store.need, o32, d32, t32, bad)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
-            drop_blocked(self.need, occluded, lo, hi, target)
+            drop_blocked(store.need, occluded, 0, n, target)
         return m

@@ -137,14 +137,15 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     render_module = sys.modules["bdpt.render"]
     leaves = render_module._leaves
 
-    n = 37
-    tr = _tracer("glass_sphere", n, kmax=kmax)
-    arrays = [*tr.E, *tr.ER, *tr.L, *tr.LR, *leaves(tr.results), tr.need,
-              tr.so32, tr.sd32, tr.st32, tr.rows, tr.o32, tr.d32, tr.tf32]
-    held = sum(a.nbytes for a in arrays)
-    assert held == n * render_module._sample_bytes(tr.max_eye, tr.max_light, tr.slots)
+    n, chunk = 37, 16  # three chunks a batch, two of them in flight at once
+    tr = _tracer("glass_sphere", n, threads=2, chunk=chunk, kmax=kmax)
+    batch, stores = list(leaves(tr.results)), list(leaves(tr.stores))
+    assert len(tr.stores) == render_module._store_sets(2, n, chunk) == 2
+    assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(tr.slots)
+    assert sum(a.nbytes for a in stores) == 2 * chunk * render_module._chunk_sample_bytes(
+        tr.max_eye, tr.max_light, tr.slots)
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
-    # every array the tracer holds is counted (none missed in the list above)
+    # every array the tracer holds is counted (none missed in the lists above)
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
              for a in leaves(v)}
-    assert owned <= {id(a) for a in arrays} | {id(tr.enabled)}
+    assert owned <= {id(a) for a in batch + stores} | {id(tr.enabled)}
