@@ -460,10 +460,12 @@ class _Tracer:
         self._turn ^= 1
 
         def part(lo, hi):
+            # the chunk's rows of the batch arrays, traced in a store of its own
             store = self._free.get()
             try:
-                return self._trace(store, pixel[lo:hi], u[lo:hi], contrib[lo:hi],
-                                   target[lo:hi], bad[lo:hi])
+                return (self._walk(store, pixel[lo:hi], u[lo:hi])
+                        + self._connect(store, pixel[lo:hi], contrib[lo:hi], target[lo:hi],
+                                        bad[lo:hi]))
             finally:
                 self._free.put(store)
 
@@ -509,12 +511,6 @@ class _Tracer:
         """Views of a store's subpaths for its first ``n`` samples: E, ER, L, LR."""
         return (Walk(*(a[:n] for a in store.E)), RayState(*(a[:n] for a in store.ER)),
                 Walk(*(a[:n] for a in store.L)), RayState(*(a[:n] for a in store.LR)))
-
-    def _trace(self, store, pixel, u, contrib, target, bad):
-        """Walk and connect one chunk of samples (``pixel``, ``u`` and the results are
-        the chunk's own rows) in ``store``; returns the number of rays traced."""
-        return (self._walk(store, pixel, u)
-                + self._connect(store, pixel, contrib, target, bad))
 
     def _walk(self, store, pixel, u):
         """The subpaths of ``pixel.size`` samples, from their first vertices to their
