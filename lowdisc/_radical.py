@@ -309,19 +309,9 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
                     t = cur[j]
                     k = 0
                     while k < m:
-                        # Up to the end of the block the values are a run of the table plus
-                        # a constant: a loop that vectorises. Its indices are unsigned so
-                        # that Numba emits no negative-index wraparound, which would turn
-                        # the contiguous loads into gathers.
+                        # up to the end of the block, a run of the table plus a constant
                         seg = min(m - k, end[j] - t)
-                        h = hi[j]
-                        tl = tails[j]
-                        iv = inv_bk[j]
-                        ut = np.uint64(t)
-                        uk = np.uint64(k)
-                        ujj = np.uint64(jj + h0)
-                        for i in range(np.uint64(seg)):
-                            tile[ujj, uk + i] = min(((nl[ut + i] + h) + tl) * iv, ONE_MINUS_EPS)
+                        _table_run(tile, jj + h0, k, nl, t, seg, hi[j], tails[j], inv_bk[j])
                         k += seg
                         t += seg
                         if t == end[j]:
@@ -342,6 +332,19 @@ def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, 
                 r = t0 + k
                 _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims,
                               key, key0, dig, pd, num, qs, tails, w0, d0, p0, scratch)
+
+
+@jit(inline="always")
+def _table_run(tile, row, k, nl, t, seg, h, tl, iv):
+    """``tile[row, k + i]`` for ``i < seg``: the radical inverses whose low digits are the
+    table entries ``nl[t + i]``, high part ``h`` and tail ``tl`` (``iv`` = b^-K).
+
+    A loop that vectorises: its indices are unsigned, so that Numba emits no
+    negative-index wraparound, which would turn the contiguous loads into gathers.
+    """
+    ur, uk, ut = np.uint64(row), np.uint64(k), np.uint64(t)
+    for i in range(np.uint64(seg)):
+        tile[ur, uk + i] = min(((nl[ut + i] + h) + tl) * iv, ONE_MINUS_EPS)
 
 
 @jit(inline="always")
