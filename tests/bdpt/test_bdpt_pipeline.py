@@ -149,3 +149,12 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
              for a in leaves(v)}
     assert owned <= {id(a) for a in batch + stores} | {id(tr.enabled)}
+
+
+@pytest.mark.parametrize("kmax", [1, 3, 6, 10, 40])
+def test_the_default_batch_is_the_most_whole_chunks_that_fit_the_budget(kmax):
+    r = sys.modules["bdpt.render"]
+    batch, per_sample = r._default_batch(kmax), r._batch_bytes(kmax)
+    assert batch % r._CHUNK == 0 and r._MIN_BATCH <= batch <= r._MAX_BATCH
+    assert batch == r._MIN_BATCH or batch * per_sample <= r._BATCH_BYTES
+    assert batch == r._MAX_BATCH or (batch + r._CHUNK) * per_sample > r._BATCH_BYTES
