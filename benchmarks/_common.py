@@ -31,33 +31,6 @@ def best_time(fn: Callable[[], object], *, repeats: int = 5, min_total: float = 
     return best
 
 
-def interleaved_times(fns: dict[str, Callable[[], object]], repeats: dict[str, int],
-                      *, min_total: float = 0.2) -> dict[str, list[float]]:
-    """Wall times of calls of every ``fns[name]()``, measured in interleaved rounds.
-
-    After one warm-up call each, every round calls each function once, so that a slow
-    phase of a shared machine (it lasts seconds) slows the functions of a round alike
-    rather than every repeat of one of them: the tables report ratios between them. A
-    function stops after ``repeats[name]`` calls once it has run ``min_total`` seconds in
-    all, or after 50 calls.
-    """
-    for fn in fns.values():
-        fn()
-    times = {name: [] for name in fns}
-
-    def wanted(name):
-        t = times[name]
-        return len(t) < 50 and (len(t) < repeats[name] or sum(t) < min_total)
-
-    while any(wanted(name) for name in fns):
-        for name, fn in fns.items():
-            if wanted(name):
-                t0 = time.perf_counter()
-                fn()
-                times[name].append(time.perf_counter() - t0)
-    return times
-
-
 @contextmanager
 def numba_threads(k: int):
     """Run the block with ``k`` Numba threads."""

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.stats import qmc
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
-from _common import interleaved_times, numba_threads, write_table  # noqa: E402
+from _common import best_time, numba_threads, write_table  # noqa: E402
 
 import lowdisc  # noqa: E402
 
@@ -36,7 +36,6 @@ def generators(n: int, d: int, workers: int):
     out = np.empty((n, d))
     buf = out
     rng = np.random.default_rng(1)
-    src = rng.random((n, d))
     m = int(np.log2(n))
     gens = {
         "lowdisc halton": (lambda: lowdisc.halton(n, d, out=out), True),
@@ -55,9 +54,6 @@ def generators(n: int, d: int, workers: int):
         "numpy fill (floor)": (lambda: buf.fill(0.5), False),
         # Not a target: what drawing pseudo-random points into the same array costs.
         "numpy Generator.random (out=)": (lambda: rng.random(out=buf), False),
-        # Not a target: copying an array of the same size into it, what writing the
-        # output costs when each coordinate also reads 8 bytes that are not in cache.
-        "numpy copyto (same shape)": (lambda: np.copyto(buf, src), False),
         "numpy full (fresh floor)": (lambda: np.full((n, d), 0.5), False),
     }
     return gens
@@ -81,20 +77,17 @@ def main(argv=None) -> None:
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     args = ap.parse_args(argv)
     sizes = QUICK_SIZES if args.quick else SIZES
-    rows, summary, spread = [], [], []
+    rows, summary = [], []
     for n, d in sizes:
         times = {}
         for workers in (1, 2):
             with numba_threads(workers):
-                fns = {name: fn for name, (fn, threaded) in generators(n, d, workers).items()
-                       if threaded or workers == 1}
-                reps = {name: 3 if "scipy Halton" in name or "qmcpy" in name else 7
-                        for name in fns}
-                for name, ts in interleaved_times(fns, reps).items():
-                    t = times[name, workers] = min(ts)
-                    if name == "numpy fill (floor)":
-                        spread.append(f"{np.median(ts) / t - 1:.0%} at n = 2^{int(np.log2(n))}, "
-                                      f"d = {d}")
+                for name, (fn, threaded) in generators(n, d, workers).items():
+                    if not threaded and workers == 2:
+                        continue
+                    reps = 3 if "scipy Halton" in name or "qmcpy" in name else 7
+                    t = best_time(fn, repeats=reps)
+                    times[name, workers] = t
                     rows.append([f"2^{int(np.log2(n))}", str(d), str(workers), name,
                                  f"{t / (n * d) * 1e9:.2f}"])
         floor = times["numpy fill (floor)", 1]
@@ -117,11 +110,7 @@ def main(argv=None) -> None:
                       "Halton(scramble=True) at equal workers and <= 2x the fill floor; "
                       "rank-1 lattice <= 3x the floor. Rows marked (fresh) allocate their "
                       "output and are compared with np.full (allocate + fill); the others "
-                      "fill a preallocated array (out=) and are compared with ndarray.fill. "
-                      "Every time is the best of calls interleaved round by round with the "
-                      "other generators'; the fill floor's median call was above its best by "
-                      + "; ".join(spread) + " (how much other work on the machine moved "
-                      "the timings).",
+                      "fill a preallocated array (out=) and are compared with ndarray.fill.",
                 quick=args.quick)
 
 
