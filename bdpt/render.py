@@ -259,6 +259,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         image does not depend on it.
     batch_size : int, optional
         Samples traced together (memory grows with it; the image does not depend on it).
+        Default: as many as fit in 64 MiB of contributions, from 8192 to 32768.
 
     Returns
     -------
