@@ -31,7 +31,7 @@ from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, default_threads, run_chunks
 from .scene import Scene, load_scene
-from .subpaths import RayState, Walk, allocate, gather_rays, start, step
+from .subpaths import allocate, gather_rays, start, step
 
 __all__ = ["RenderResult", "render"]
 
@@ -493,8 +493,7 @@ class _Tracer:
         u = self._samples(pixel, index)
         store = self._store(pixel.size)
         self.rays += self._walk(store, pixel, u)
-        E, _, L, _ = self._views(store, pixel.size)
-        return E, L
+        return store.E, store.L
 
     def _samples(self, pixel, index):
         """The sampler's coordinates, computed on the calling thread alone: as a parallel
@@ -507,18 +506,13 @@ class _Tracer:
         finally:
             numba.set_num_threads(before)
 
-    @staticmethod
-    def _views(store, n):
-        """Views of a store's subpaths for its first ``n`` samples: E, ER, L, LR."""
-        return (Walk(*(a[:n] for a in store.E)), RayState(*(a[:n] for a in store.ER)),
-                Walk(*(a[:n] for a in store.L)), RayState(*(a[:n] for a in store.LR)))
-
     def _walk(self, store, pixel, u):
         """The subpaths of ``pixel.size`` samples, from their first vertices to their
-        last; returns the number of rays traced."""
+        last, in the first rows of ``store`` (the kernels touch no other); returns the
+        number of rays traced."""
         G, cam, me, ml = self.G, self.cam.array, self.max_eye, self.max_light
         n = pixel.size
-        E, ER, L, LR = self._views(store, n)
+        E, ER, L, LR = store.E, store.ER, store.L, store.LR
         start(G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n)
         # up to one eye and one light ray a path
         rows, o32, d32, tf32 = store.rays
@@ -535,10 +529,9 @@ class _Tracer:
         """Every strategy of the samples walked in ``store`` and their shadow rays;
         returns the number of rays traced."""
         n = pixel.size
-        E, _, L, _ = self._views(store, n)
         o32, d32, t32 = store.shadow  # up to one shadow ray a slot
         m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, pixel,
-                    E, L, 0, n, contrib, target, store.need, o32, d32, t32, bad)
+                    store.E, store.L, 0, n, contrib, target, store.need, o32, d32, t32, bad)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
             drop_blocked(store.need, occluded, 0, n, target)
