@@ -38,8 +38,9 @@ __all__ = ["RenderResult", "render"]
 _CHUNK = 1 << 10  # samples a thread takes at a time
 # Without a batch_size, a batch takes as many samples as fit in _BATCH_BYTES, from
 # _MIN_BATCH (chunks enough to even out two threads) to _MAX_BATCH: every batch ends with
-# a thread waiting for the others' last chunk, so fewer batches waste less (32768 samples
-# measured about 5 % faster than 8192 on two threads, 65536 slower again).
+# a thread waiting for the others' last chunk, so fewer batches waste less (on two threads
+# 32768 samples measured up to about 5 % faster than 8192; 65536 was slower on
+# glass_sphere).
 _BATCH_BYTES = 64 << 20
 _MIN_BATCH = 8 * _CHUNK
 _MAX_BATCH = 1 << 15
@@ -404,7 +405,7 @@ class _Tracer:
         self.max_eye = int(ts.max())
         self.max_light = int(ss.max())
         self.slots = slot_count(kmax)
-        self.results = self._batch_buffers(batch, self.slots)["results"]
+        self.results = self._batch_buffers(batch, self.slots)
         self._turn = 0
         # one chunk's storage per thread that can be tracing at once (run_chunks starts
         # no more threads than it has chunks), so taking a set never waits
@@ -421,8 +422,8 @@ class _Tracer:
     def _batch_buffers(batch, S):
         """A batch's storage for ``batch`` samples of ``S`` strategy slots."""
         # two sets: one being traced, one (the batch before) being added to the film
-        return {"results": [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
-                             np.zeros(batch, np.int32)) for _ in range(2)]}
+        return [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
+                 np.zeros(batch, np.int32)) for _ in range(2)]
 
     @staticmethod
     def _chunk_buffers(chunk, S):
