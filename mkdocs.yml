@@ -34,10 +34,6 @@ markdown_extensions:
   - pymdownx.highlight
   - pymdownx.superfences
 
-extra_javascript:
-  - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
-
 hooks:
   - docs/hooks.py
 

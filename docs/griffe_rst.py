@@ -7,8 +7,8 @@ renders Markdown. This rewrites every docstring of the loaded package before it 
 - cross references become autorefs to the canonical path of the object they name, so a
   reference to a public object that is not documented fails ``mkdocs build --strict``;
   references to private or outside objects become plain code;
-- inline and display math become ``$...$`` and ``$$...$$`` (rendered by MathJax through
-  pymdownx.arithmatex);
+- inline and display math become ``$...$`` and ``$$...$$`` (marked by
+  pymdownx.arithmatex and turned into MathML by ``docs/hooks.py``);
 - ``.. [1] text`` becomes a numbered reference line and ``[1]_`` a citation ``[1]``;
 - simple tables (``=====  =====`` borders) become Markdown tables, RST definition lists
   become Markdown definition lists, and a paragraph ending in ``::`` ends in ``:``;

@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 sys.path.insert(0, str(DOCS))
 import griffe_rst  # noqa: E402  (the docs' own griffe extension)
+import hooks  # noqa: E402  (the docs' build hooks)
 
 sys.path.remove(str(DOCS))
 
@@ -71,7 +72,33 @@ def test_pages_render_math_and_no_leftover_rst(site):
                          ".. [1]"):
             assert leftover not in text, (page.relative_to(site), leftover)
     theory = (site / "theory" / "randomization" / "index.html").read_text()
-    assert theory.count('class="arithmatex"') > 10
+    assert theory.count("<math ") > 10 and 'display="block"' in theory
+
+
+def test_math_is_mathml_built_in(site):
+    # every formula converted when the site is built: no TeX left for a script to
+    # typeset, and no page loads one (the site works offline)
+    pages = list(site.rglob("*.html"))
+    assert sum(p.read_text().count("<math ") for p in pages) > 100
+    for page in pages:
+        text = page.read_text()
+        assert not re.search(r'class="arithmatex">\s*\\[(\[]', text), page.relative_to(site)
+        assert "mathjax" not in text.lower(), page.relative_to(site)
+
+
+def test_a_formula_that_cannot_be_converted_stops_the_build():
+    class Page:
+        class file:
+            src_path = "theory/x.md"
+
+    ok = hooks.on_page_content('<p><span class="arithmatex">\\(a &lt; b_i\\)</span></p>', Page,
+                               {}, None)
+    # the TeX was unescaped before conversion: "<" is an operator, not the text "lt"
+    assert "<math " in ok and "<msub><mi>b</mi><mi>i</mi></msub>" in ok
+    assert "lt" not in ok and "\\(" not in ok
+    with pytest.raises(ValueError, match=r"theory/x\.md.*\\nosuchmacro"):
+        hooks.on_page_content('<div class="arithmatex">\\[\\nosuchmacro{x}\\]</div>', Page,
+                              {}, None)
 
 
 def _examples(page: Path):
