@@ -76,6 +76,12 @@ def _pool(workers: int) -> ThreadPoolExecutor:
     return pool
 
 
+def chunk_workers(n: int, threads: int, chunk: int) -> int:
+    """Threads :func:`run_chunks` uses for ``n`` items in chunks of ``chunk``: up to
+    ``threads``, and no more than there are chunks (at least one)."""
+    return max(1, min(threads, -(-n // chunk)))
+
+
 def run_chunks(fn, n: int, threads: int, chunk: int, first=None):
     """Call ``fn(lo, hi)`` on the consecutive chunks of ``chunk`` items of ``range(n)``,
     on up to ``threads`` threads that each take the next chunk as soon as they are done
@@ -91,7 +97,7 @@ def run_chunks(fn, n: int, threads: int, chunk: int, first=None):
     """
     k = -(-n // chunk)
     bounds = [min(n, c * chunk) for c in range(k + 1)]
-    workers = max(1, min(threads, k))
+    workers = chunk_workers(n, threads, chunk)
     if workers == 1:
         if first is not None:
             first()

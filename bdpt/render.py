@@ -29,7 +29,7 @@ from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, drop_blocked, slot_count
 from .dimensions import dims_needed
 from .film import Film, save_image
-from .geometry import Geometry, default_threads, run_chunks
+from .geometry import Geometry, chunk_workers, default_threads, run_chunks
 from .scene import Scene, load_scene
 from .subpaths import allocate, gather_rays, start, step
 
@@ -48,11 +48,6 @@ _MAX_BATCH = 1 << 15
 #: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`)
 #: and the tracer's buffers for them (``_Tracer._chunk_buffers``).
 _Store = namedtuple("_Store", ["E", "ER", "L", "LR", "need", "shadow", "rays"])
-
-
-def _store_sets(threads: int, batch: int, chunk: int) -> int:
-    """Chunks a tracer can have in flight: one a thread, and no more than a batch has."""
-    return max(1, min(threads, -(-batch // chunk)))
 
 
 @dataclasses.dataclass
@@ -148,7 +143,7 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, thre
     c = min(chunk, n)
     # a chunk in flight holds an eye subpath of kmax + 1 vertices, a light subpath of kmax
     # and the buffers for its rays
-    chunk_bytes = (_store_sets(threads, n, c) * c
+    chunk_bytes = (chunk_workers(n, threads, c) * c
                    * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)))
     check_output_size(n * _batch_bytes(kmax) + chunk_bytes, itemsize=1,
                       what="path storage (bytes)",
@@ -192,10 +187,8 @@ def _batch_sample_bytes(slots: int) -> int:
 def _chunk_sample_bytes(eye_vertices: int, light_vertices: int, slots: int) -> int:
     """Bytes one sample of a chunk in flight holds in a tracer: its eye and light subpaths
     (:func:`~bdpt.subpaths.allocate`) and its buffers (``_Tracer._chunk_buffers``)."""
-    def subpath(v):
-        return allocate(1, v)
-
-    return (_linear_bytes(subpath, eye_vertices) + _linear_bytes(subpath, light_vertices)
+    return (_linear_bytes(lambda v: allocate(1, v), eye_vertices)
+            + _linear_bytes(lambda v: allocate(1, v), light_vertices)
             + _linear_bytes(lambda s: _Tracer._chunk_buffers(1, s), slots))
 
 
@@ -407,10 +400,10 @@ class _Tracer:
         self.slots = slot_count(kmax)
         self.results = self._batch_buffers(batch, self.slots)
         self._turn = 0
-        # one chunk's storage per thread that can be tracing at once (run_chunks starts
-        # no more threads than it has chunks), so taking a set never waits
+        # one chunk's storage per thread run_chunks traces a batch on, so taking a set
+        # never waits
         self.stores = [self._store(self.chunk)
-                       for _ in range(_store_sets(threads, batch, self.chunk))]
+                       for _ in range(chunk_workers(batch, threads, self.chunk))]
         self._free = queue.SimpleQueue()
         for store in self.stores:
             self._free.put(store)

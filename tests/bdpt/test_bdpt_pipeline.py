@@ -13,7 +13,7 @@ import bdpt
 import lowdisc
 from bdpt.camera import Camera
 from bdpt.connect import connect, drop_blocked, slot_count
-from bdpt.geometry import EMBREEX_TFAR, Geometry, run_chunks
+from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import RayState, gather_rays
 
 RNG = np.random.default_rng(11)
@@ -140,7 +140,7 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     n, chunk = 37, 16  # three chunks a batch, two of them in flight at once
     tr = _tracer("glass_sphere", n, threads=2, chunk=chunk, kmax=kmax)
     batch, stores = list(leaves(tr.results)), list(leaves(tr.stores))
-    assert len(tr.stores) == render_module._store_sets(2, n, chunk) == 2
+    assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
     assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(tr.slots)
     assert sum(a.nbytes for a in stores) == 2 * chunk * render_module._chunk_sample_bytes(
         tr.max_eye, tr.max_light, tr.slots)
