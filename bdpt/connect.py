@@ -19,7 +19,9 @@ the connection factor c_{s,t} of his eq. 10.8; for s = 1 the "BSDF" at y0 is
 L_e⁽¹⁾ = 1/π, for t = 1 it is W_e⁽¹⁾.) A pinhole cannot be
 hit, so t = 0 does not exist. Every connection with s >= 1 and t >= 1 casts one shadow
 ray; the rays of all strategies of a chunk of paths are traced in one Embree occlusion
-query.
+query, and :func:`resolve` then applies the answers. All strategies but t = 1 land on the
+path's own pixel, so a path leaves the film one sum for that pixel and at most kmax
+splats (:func:`accumulate`).
 
 MIS bookkeeping
 ---------------
@@ -72,21 +74,25 @@ def slot_count(kmax: int) -> int:
 
 
 def strategy_of_slot(kmax: int) -> list[tuple[int, int]]:
-    """The (s, t) of every slot, in the order contributions are accumulated."""
+    """The (s, t) of every slot: the order in which :func:`connect` takes the strategies
+    of a path (and packs their shadow rays)."""
     return [(s, k + 1 - s) for k in range(1, kmax + 1) for s in range(k + 1)]
 
 
 @jit
-def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib, target,
-            need, o32, d32, t32, invalid):
+def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, splat_to, o32,
+            d32, t32, pending, invalid):
     """Evaluate every enabled strategy of paths ``lo .. hi``.
 
-    Writes, per path and slot (see :func:`strategy_of_slot`), the weighted contribution,
-    the target pixel (-1 for none) and, where visibility is still unknown, ``need`` and a
-    shadow ray (spheres are tested here, triangles later by Embree). The shadow rays are
-    packed as float32 for Embree, path by path and slot by slot, from row 0 of ``o32,
-    d32, t32``; returns their number. ``invalid[i]`` counts NaN or infinite
-    contributions, which are dropped.
+    A contribution whose visibility is known (s = 0) is added to ``own[i]``, the path's
+    sum for its own pixel. Every other one waits for its shadow ray (spheres are tested
+    here, triangles later by Embree): the rays are packed as float32 for Embree, path by
+    path and slot by slot (:func:`strategy_of_slot`), from row 0 of ``o32, d32, t32``, and
+    for each ``pending = (row, splat_index, c)`` says what it decides (see
+    :func:`resolve`). A light-tracing contribution of (s, 1) is written to ``splat[i, s -
+    1]`` and its pixel to ``splat_to[i, s - 1]`` (-1 for none) straight away, for
+    :func:`resolve` to take back if blocked. Returns the number of shadow rays;
+    ``invalid[i]`` counts NaN or infinite contributions, which are dropped.
     """
     cam = camera_tuple(cam_array)
     cpos = camera_position(cam)
@@ -98,18 +104,20 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                                                    G.light_le)
     sc, sr = G.sph_c, G.sph_r
     n_tri, eps = G.n_tri, G.eps
+    p_row, p_splat, p_c = pending
     ns = 0  # shadow rays packed
     for i in range(lo, hi):
         nE = ecnt[i]
         nL = lcnt[i]
         bad = 0
-        slot = -1
+        sum_r = 0.0
+        sum_g = 0.0
+        sum_b = 0.0
+        for j in range(kmax):
+            splat_to[i, j] = -1
         for k in range(1, kmax + 1):
             for s in range(k + 1):
                 t = k + 1 - s
-                slot += 1
-                target[i, slot] = -1
-                need[i, slot] = False
                 if not enabled[s, t] or s > nL or t > nE:
                     continue
                 pt_pr = 0.0
@@ -118,7 +126,7 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                 qsm_pr = 0.0
                 o = cpos
                 q = cpos
-                to = -1
+                pix = -1
                 shadow = False
                 if s == 0:
                     # ---- the eye subpath hit a light: C*_{0,t} = α^E_t L_e
@@ -135,7 +143,6 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                     pt_pr = light_pmf[li] / light_area[li]
                     if t >= 3:
                         ptm_pr = emission_pdf(nz, w_zm) * ecp[i, t - 1]
-                    to = pixel[i]
                 else:
                     y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
                     ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
@@ -168,7 +175,6 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                             qsm_pr = bsdf_pdf(mt_y, ny, w, w_ym) * cp_y
                         o = offset_origin(eps, y, ny, w)
                         q = cpos
-                        to = pix
                     else:
                         # ---- connect y_{s-1} and z_{t-1}
                         z = (epos[i, t - 1, 0], epos[i, t - 1, 1], epos[i, t - 1, 2])
@@ -205,7 +211,6 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                         qs_pr = bsdf_pdf(mt_z, nz, w_zm, wn) * cos_y * inv_d2
                         o = offset_origin(eps, y, ny, w)
                         q = offset_origin(eps, z, nz, wn)
-                        to = pixel[i]
                     shadow = True
 
                 # ---- the MIS weight (module docstring; Veach 1997, eq. 10.9)
@@ -251,43 +256,70 @@ def connect(G, cam_array, kmax, enabled, heuristic, pixel, E, L, lo, hi, contrib
                     dr = scale(seg, 1.0 / span)
                     if spheres_block(sc, sr, o, dr, tmax):
                         continue
-                    need[i, slot] = True
                     for a in range(3):
                         o32[ns, a] = o[a]
                         d32[ns, a] = dr[a]
                     t32[ns] = tmax
+                    p_row[ns] = i
+                    if t == 1:
+                        p_splat[ns] = s - 1
+                        splat_to[i, s - 1] = pix
+                        for a in range(3):
+                            splat[i, s - 1, a] = c[a]
+                    else:
+                        p_splat[ns] = -1
+                        for a in range(3):
+                            p_c[ns, a] = c[a]
                     ns += 1
-                contrib[i, slot, 0], contrib[i, slot, 1], contrib[i, slot, 2] = c
-                target[i, slot] = to
+                else:
+                    sum_r += c[0]
+                    sum_g += c[1]
+                    sum_b += c[2]
+        own[i, 0] = sum_r
+        own[i, 1] = sum_g
+        own[i, 2] = sum_b
         invalid[i] = bad
     return ns
 
 
 @jit
-def drop_blocked(need, occluded, lo, hi, target):
-    """Take the slots of paths ``lo .. hi`` whose shadow ray Embree found blocked
-    (``occluded[m] >= 0``, in :func:`connect`'s packing order) out of the image: their
-    target becomes -1."""
-    m = 0
-    for i in range(lo, hi):
-        for k in range(need.shape[1]):
-            if need[i, k]:
-                if occluded[m] >= 0:
-                    target[i, k] = -1
-                m += 1
+def resolve(occluded, pending, m, own, splat_to):
+    """Apply Embree's answers to the ``m`` shadow rays :func:`connect` packed
+    (``occluded[e] >= 0`` where blocked): ``pending = (row, splat_index, c)`` of ray ``e``
+    says whose it is — a contribution ``c`` to path ``row``'s own pixel, added to
+    ``own[row]`` if the ray is clear, or the splat ``splat_index`` of that path, taken
+    out of the image (``splat_to`` -1) if blocked.
+
+    Every strategy but light tracing lands on the path's own pixel, so the film takes
+    kmax + 1 additions a path instead of one a strategy.
+    """
+    p_row, p_splat, p_c = pending
+    for e in range(m):
+        i = p_row[e]
+        j = p_splat[e]
+        if occluded[e] >= 0:
+            if j >= 0:
+                splat_to[i, j] = -1
+        elif j < 0:
+            own[i, 0] += p_c[e, 0]
+            own[i, 1] += p_c[e, 1]
+            own[i, 2] += p_c[e, 2]
 
 
 @jit
-def accumulate(contrib, target, first_pass, pass_of, buf):
-    """Add the contributions of a batch that have a target to the per-pass images
-    ``buf``, path by path and slot by slot: the same order whatever the batch size or
-    thread count, so a render is reproducible bit for bit."""
-    for i in range(contrib.shape[0]):
+def accumulate(own, splat, splat_to, pixel, first_pass, pass_of, buf):
+    """Add what :func:`resolve` left of a batch to the per-pass images ``buf``, path by
+    path (its own pixel, then its splats in order of s): the same order whatever the batch
+    size or thread count, so a render is reproducible bit for bit."""
+    for i in range(own.shape[0]):
         b = pass_of[i] - first_pass
-        for k in range(contrib.shape[1]):
-            p = target[i, k]
-            if p < 0:
-                continue
-            buf[b, p, 0] += contrib[i, k, 0]
-            buf[b, p, 1] += contrib[i, k, 1]
-            buf[b, p, 2] += contrib[i, k, 2]
+        p = pixel[i]
+        buf[b, p, 0] += own[i, 0]
+        buf[b, p, 1] += own[i, 1]
+        buf[b, p, 2] += own[i, 2]
+        for j in range(splat_to.shape[1]):
+            q = splat_to[i, j]
+            if q >= 0:
+                buf[b, q, 0] += splat[i, j, 0]
+                buf[b, q, 1] += splat[i, j, 1]
+                buf[b, q, 2] += splat[i, j, 2]

@@ -26,7 +26,7 @@ import lowdisc
 from lowdisc._validate import check_output_size
 
 from .camera import Camera
-from .connect import HEURISTICS, accumulate, connect, drop_blocked, slot_count
+from .connect import HEURISTICS, accumulate, connect, resolve, slot_count
 from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, chunk_workers, default_threads, run_chunks
@@ -47,7 +47,7 @@ _MAX_BATCH = 1 << 15
 
 #: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`)
 #: and the tracer's buffers for them (``_Tracer._chunk_buffers``).
-_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "need", "shadow", "rays"])
+_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "rays"])
 
 
 @dataclasses.dataclass
@@ -151,9 +151,10 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, thre
 
 
 def _batch_bytes(kmax: int) -> int:
-    """Bytes a sample of a batch holds: its contributions to slot_count(kmax) strategies
-    and its sampler coordinates, twice (the batch traced and the one before or after)."""
-    return _batch_sample_bytes(slot_count(kmax)) + 2 * 8 * dims_needed(kmax)
+    """Bytes a sample of a batch holds: what it adds to the film (its own pixel's sum and
+    kmax splats) and its sampler coordinates, twice (the batch traced and the one before
+    or after)."""
+    return _batch_sample_bytes(kmax) + 2 * 8 * dims_needed(kmax)
 
 
 def _default_batch(kmax: int) -> int:
@@ -179,9 +180,9 @@ def _linear_bytes(arrays_for, k: int) -> int:
     return one + (k - 1) * (two - one)
 
 
-def _batch_sample_bytes(slots: int) -> int:
+def _batch_sample_bytes(kmax: int) -> int:
     """Bytes one sample of a batch holds in a tracer (``_Tracer._batch_buffers``)."""
-    return _linear_bytes(lambda s: _Tracer._batch_buffers(1, s), slots)
+    return _linear_bytes(lambda k: _Tracer._batch_buffers(1, k), kmax)
 
 
 def _chunk_sample_bytes(eye_vertices: int, light_vertices: int, slots: int) -> int:
@@ -372,11 +373,13 @@ class _Tracer:
 
     A batch is cut into chunks of ``chunk`` consecutive samples, and each thread takes
     the next chunk when done with one: a chunk's subpaths are walked depth by depth (one
-    Embree call per depth for its eye and light rays), then connected (one occlusion call),
-    all on one thread, and no thread waits for the other between depths. The subpaths and
-    ray buffers a chunk needs are a chunk's worth of storage taken from a pool, one set per
+    Embree call per depth for its eye and light rays), then connected (one occlusion call)
+    and resolved into what each sample adds to the film, all on one thread, and no thread
+    waits for the other between depths. The subpaths, per-strategy contributions and ray
+    buffers a chunk needs are a chunk's worth of storage taken from a pool, one set per
     thread: they stay in that core's caches, and do not grow with the batch, which holds
-    only its contributions (and the sampler's coordinates). Every ray buffer is written in
+    only each sample's sum for its own pixel and its splats (and the sampler's
+    coordinates). Every ray buffer is written in
     float32 by the kernels themselves. The calling thread also computes the sampler's
     coordinates of the next batch and adds the batch before to the film (serially, so
     that contributions are added in the same order whatever the thread count) while the
@@ -398,7 +401,7 @@ class _Tracer:
         self.max_eye = int(ts.max())
         self.max_light = int(ss.max())
         self.slots = slot_count(kmax)
-        self.results = self._batch_buffers(batch, self.slots)
+        self.results = self._batch_buffers(batch, kmax)
         self._turn = 0
         # one chunk's storage per thread run_chunks traces a batch on, so taking a set
         # never waits
@@ -412,18 +415,23 @@ class _Tracer:
         self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
 
     @staticmethod
-    def _batch_buffers(batch, S):
-        """A batch's storage for ``batch`` samples of ``S`` strategy slots."""
+    def _batch_buffers(batch, kmax):
+        """A batch's storage for ``batch`` samples: what :func:`~bdpt.connect.resolve`
+        leaves of each (its own pixel's sum, its kmax splats and their pixels) and its
+        count of invalid contributions."""
         # two sets: one being traced, one (the batch before) being added to the film
-        return [(np.zeros((batch, S, 3)), np.zeros((batch, S), np.int32),
-                 np.zeros(batch, np.int32)) for _ in range(2)]
+        return [(np.zeros((batch, 3)), np.zeros((batch, kmax, 3)),
+                 np.zeros((batch, kmax), np.int32), np.zeros(batch, np.int32))
+                for _ in range(2)]
 
     @staticmethod
     def _chunk_buffers(chunk, S):
         """A chunk's buffers besides its subpaths, for ``chunk`` samples of ``S`` slots."""
         return {
-            "need": np.zeros((chunk, S), np.bool_),
-            # up to one shadow ray a slot, and one eye and one light ray a sample
+            # up to one shadow ray a slot, with what it decides (connect.resolve), and one
+            # eye and one light ray a sample
+            "pending": (np.zeros(chunk * S, np.int32), np.zeros(chunk * S, np.int32),
+                        np.zeros((chunk * S, 3))),
             "shadow": (np.zeros((chunk * S, 3), np.float32),
                        np.zeros((chunk * S, 3), np.float32), np.zeros(chunk * S, np.float32)),
             "rays": (np.zeros(2 * chunk, np.int64), np.zeros((2 * chunk, 3), np.float32),
@@ -451,7 +459,7 @@ class _Tracer:
             u = ahead[1]
         else:
             u = self._samples(pixel, index)
-        contrib, target, bad = (a[:n] for a in self.results[self._turn])
+        own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
         def part(lo, hi):
@@ -459,8 +467,8 @@ class _Tracer:
             store = self._free.get()
             try:
                 return (self._walk(store, pixel[lo:hi], u[lo:hi])
-                        + self._connect(store, pixel[lo:hi], contrib[lo:hi], target[lo:hi],
-                                        bad[lo:hi]))
+                        + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
+                                        splat_to[lo:hi], bad[lo:hi]))
             finally:
                 self._free.put(store)
 
@@ -472,14 +480,14 @@ class _Tracer:
 
         self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=first))
         self.invalid += int(bad.sum())
-        return contrib, target, index
+        return own, splat, splat_to, pixel, index
 
     @staticmethod
     def accumulate(done, first_pass, buf):
         """Add a batch :meth:`trace` returned to the pass images ``buf`` (passes from
         ``first_pass`` on)."""
-        contrib, target, index = done
-        accumulate(contrib, target, first_pass, index, buf)
+        own, splat, splat_to, pixel, index = done
+        accumulate(own, splat, splat_to, pixel, first_pass, index, buf)
 
     def walk(self, pixel, index):
         """The eye and light subpaths of samples (pixel, index), depth by depth, in
@@ -519,14 +527,14 @@ class _Tracer:
                          n, o32, d32, tf32)
         return rays
 
-    def _connect(self, store, pixel, contrib, target, bad):
-        """Every strategy of the samples walked in ``store`` and their shadow rays;
-        returns the number of rays traced."""
-        n = pixel.size
+    def _connect(self, store, n, own, splat, splat_to, bad):
+        """Every strategy of the ``n`` samples walked in ``store`` and their shadow rays,
+        then what each sample adds to the film (:func:`~bdpt.connect.resolve`); returns
+        the number of rays traced."""
         o32, d32, t32 = store.shadow  # up to one shadow ray a slot
-        m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, pixel,
-                    store.E, store.L, 0, n, contrib, target, store.need, o32, d32, t32, bad)
+        m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, store.E,
+                    store.L, 0, n, own, splat, splat_to, o32, d32, t32, store.pending, bad)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
-            drop_blocked(store.need, occluded, 0, n, target)
+            resolve(occluded, store.pending, m, own, splat_to)
         return m

@@ -5,9 +5,11 @@ mirror ball and a glass ball, so they pass through delta vertices of both kinds.
 x0 .. xk (x_j = z_{k-j}, ending on an emitting wall) is cut at every s = 0 .. k into the
 light and eye subpaths that strategy (s, k + 1 - s) would have built — with the vertex
 densities the walks store: the eye walk's ``pf`` is each vertex's eye-side density, its
-``pr`` the light-side one — and the renderer's connection kernel weighs each cut. Setting
-every throughput α to 1 makes the weight the ratio of the weighted to the unweighted
-contribution.
+``pr`` the light-side one — and the renderer's connection kernel weighs each cut. Only the
+strategies of length k are switched on (a weight sums over the strategies of its own
+length alone, so it does not change), and cut s then has exactly one, (s, k + 1 - s).
+Setting every throughput α to 1 makes its weight the ratio of the weighted to the
+unweighted contribution.
 
 Tolerance: the walks and the connections compute every density from the vertex
 positions with the same functions, so the weights sum to 1 up to float64 rounding over a
@@ -24,7 +26,7 @@ from bdpt_testing import specular_box
 import bdpt
 import lowdisc
 from bdpt.camera import Camera
-from bdpt.connect import connect, slot_count
+from bdpt.connect import connect, resolve, slot_count
 from bdpt.geometry import Geometry
 from bdpt.subpaths import allocate
 
@@ -76,25 +78,32 @@ def _cuts(geo, E, i, k):
     return E1, L1
 
 
-def _weights(geo, cam, on, E1, L1, k, pixel):
+def _cut_contributions(geo, cam, on, E1, L1, heuristic):
+    """The red contribution of each cut s (its one strategy (s, k + 1 - s)) as the
+    connection kernel weighs it with ``heuristic``, every shadow ray taken as clear."""
     n = E1.cnt.size
+    k = n - 1
+    s, t = np.indices(on.shape)
+    on = on & (s + t - 1 == k)  # the path's length alone (module docstring)
     S = slot_count(KMAX)
-    out = {}
-    for heuristic in (0, 2):
-        contrib = np.zeros((n, S, 3))
-        target = np.zeros((n, S), np.int32)
-        need = np.zeros((n, S), np.bool_)
-        ray_o = np.zeros((n * S, 3), np.float32)
-        ray_d = np.zeros((n * S, 3), np.float32)
-        ray_t = np.zeros(n * S, np.float32)
-        bad = np.zeros(n, np.int32)
-        connect(geo.arrays, cam.array, KMAX, on, heuristic, np.full(n, pixel, np.int64), E1, L1,
-                0, n, contrib, target, need, ray_o, ray_d, ray_t, bad)
-        assert bad.sum() == 0
-        base = k * (k + 1) // 2 - 1
-        out[heuristic] = [(contrib[s, base + s, 0] if target[s, base + s] >= 0 else 0.0)
-                          for s in range(n)]
-    weighted, plain = (np.array(out[h]) for h in (0, 2))
+    own = np.zeros((n, 3))
+    splat = np.zeros((n, KMAX, 3))
+    splat_to = np.zeros((n, KMAX), np.int32)
+    rays = (np.zeros((n * S, 3), np.float32), np.zeros((n * S, 3), np.float32),
+            np.zeros(n * S, np.float32))
+    pending = (np.zeros(n * S, np.int32), np.zeros(n * S, np.int32), np.zeros((n * S, 3)))
+    bad = np.zeros(n, np.int32)
+    m = connect(geo.arrays, cam.array, KMAX, on, heuristic, E1, L1, 0, n, own, splat,
+                splat_to, *rays, pending, bad)
+    resolve(np.full(m, -1, np.int32), pending, m, own, splat_to)
+    assert bad.sum() == 0
+    # the last cut is s = k, t = 1: light tracing, splatted
+    last = splat[k, k - 1, 0] if splat_to[k, k - 1] >= 0 else 0.0
+    return np.append(own[:k, 0], last)
+
+
+def _weights(geo, cam, on, E1, L1):
+    weighted, plain = (_cut_contributions(geo, cam, on, E1, L1, h) for h in (0, 2))
     w = np.divide(weighted, plain, out=np.zeros_like(plain), where=plain != 0)
     return w, plain
 
@@ -112,7 +121,7 @@ def test_mis_weights_of_all_strategies_sum_to_one_through_mirror_and_glass():
             if geo.arrays.prim_light[E.prim[i, k]] < 0:
                 continue  # the path must end on a light (the spheres do not emit)
             E1, L1 = _cuts(geo, E, i, k)
-            w, plain = _weights(geo, cam, on, E1, L1, k, pixel[i])
+            w, plain = _weights(geo, cam, on, E1, L1)
             delta = E.dl[i, 1:k + 1]
             # cut s connects x_{s-1} = z_{k-s+1} and x_s = z_{k-s}: impossible at a delta
             for s in range(k + 1):
@@ -135,26 +144,14 @@ def test_mis_power_heuristic_weights_sum_to_one():
     pixel = np.arange(n, dtype=np.int64)
     E, _ = tracer.walk(pixel, np.zeros(n, np.int64))
     E = type(E)(*(a.copy() for a in E))
-    S = slot_count(KMAX)
     tested = 0
     for i in range(n):
         k = int(E.cnt[i]) - 1
         if k < 2 or geo.arrays.prim_light[E.prim[i, k]] < 0:
             continue
         E1, L1 = _cuts(geo, E, i, k)
-        sums = {}
-        for heuristic in (1, 2):
-            contrib = np.zeros((k + 1, S, 3))
-            target = np.zeros((k + 1, S), np.int32)
-            args = (np.zeros((k + 1, S), np.bool_), np.zeros(((k + 1) * S, 3), np.float32),
-                    np.zeros(((k + 1) * S, 3), np.float32), np.zeros((k + 1) * S, np.float32),
-                    np.zeros(k + 1, np.int32))
-            connect(geo.arrays, cam.array, KMAX, on, heuristic, np.full(k + 1, i, np.int64),
-                    E1, L1, 0, k + 1, contrib, target, *args)
-            base = k * (k + 1) // 2 - 1
-            sums[heuristic] = np.array([contrib[s, base + s, 0] for s in range(k + 1)])
-        plain = sums[2]
-        w = np.divide(sums[1], plain, out=np.zeros_like(plain), where=plain != 0)
+        power, plain = (_cut_contributions(geo, cam, on, E1, L1, h) for h in (1, 2))
+        w = np.divide(power, plain, out=np.zeros_like(plain), where=plain != 0)
         assert abs(w.sum() - 1.0) < 1e-10
         tested += 1
     assert tested > 20

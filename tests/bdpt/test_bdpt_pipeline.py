@@ -12,7 +12,7 @@ import pytest
 import bdpt
 import lowdisc
 from bdpt.camera import Camera
-from bdpt.connect import connect, drop_blocked, slot_count
+from bdpt.connect import connect, resolve, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import RayState, gather_rays
 
@@ -65,38 +65,53 @@ def test_trace_hits_answers_as_embreex_without_distances():
     assert (prim >= 0).mean() > 0.5
 
 
-def test_connect_packs_shadow_rays_in_slot_order_and_drop_blocked_matches_numpy():
-    """Shadow rays are packed path by path and slot by slot; a chunk packs exactly its
-    paths' part of the whole batch's list, and dropping the blocked slots is NumPy's
-    boolean-mask assignment (row-major, the same order)."""
+def test_connect_packs_shadow_rays_path_by_path_and_resolve_matches_numpy():
+    """Shadow rays are packed path by path, each with what it decides; a chunk packs
+    exactly its paths' part of the whole batch's list; and applying Embree's answers is
+    NumPy's unbuffered add and masked assignment (in packing order)."""
     n = 600
     tr = _tracer("glass_sphere", n)
-    pixel = RNG.integers(0, 32 * 32, n)
-    E, L = tr.walk(pixel, RNG.integers(0, 4, n))
-    S = slot_count(tr.kmax)
+    kmax, S = tr.kmax, slot_count(tr.kmax)
+    E, L = tr.walk(RNG.integers(0, 32 * 32, n), RNG.integers(0, 4, n))
 
-    def run(lo, hi, target, need):
-        o32 = np.zeros(((hi - lo) * S, 3), np.float32)
-        d32 = np.zeros_like(o32)
-        t32 = np.zeros((hi - lo) * S, np.float32)
-        m = connect(tr.G, tr.cam.array, tr.kmax, tr.enabled, 0, pixel, E, L, lo, hi,
-                    np.zeros((n, S, 3)), target, need, o32, d32, t32, np.zeros(n, np.int32))
-        return o32[:m], d32[:m], t32[:m]
+    def run(lo, hi, out):
+        own, splat, splat_to = out
+        rays = (np.zeros(((hi - lo) * S, 3), np.float32), np.zeros(((hi - lo) * S, 3),
+                np.float32), np.zeros((hi - lo) * S, np.float32))
+        pending = (np.zeros((hi - lo) * S, np.int32), np.zeros((hi - lo) * S, np.int32),
+                   np.zeros(((hi - lo) * S, 3)))
+        m = connect(tr.G, tr.cam.array, kmax, tr.enabled, 0, E, L, lo, hi, own, splat,
+                    splat_to, *rays, pending, np.zeros(n, np.int32))
+        return [a[:m] for a in rays + pending]
 
-    target, need = np.zeros((n, S), np.int32), np.zeros((n, S), np.bool_)
-    whole = run(0, n, target, need)
-    assert whole[0].shape[0] == need.sum() > n  # several shadow rays a path
-    t2, n2 = np.zeros_like(target), np.zeros_like(need)
-    parts = [run(lo, hi, t2, n2) for lo, hi in ((0, 250), (250, 251), (251, n))]
-    for k in range(3):
+    def film_arrays():
+        return np.zeros((n, 3)), np.full((n, kmax, 3), np.nan), np.zeros((n, kmax), np.int32)
+
+    whole_out, parts_out = film_arrays(), film_arrays()
+    whole = run(0, n, whole_out)
+    m = whole[0].shape[0]
+    row, splat_index, c = whole[3:]
+    assert m > n and np.all(np.diff(row) >= 0)  # several shadow rays a path, in path order
+    splats = splat_index >= 0
+    assert 0 < splats.sum() < m and np.all(splat_index < kmax)
+    # a splat's ray is marked where its contribution waits in the film arrays
+    assert np.all(whole_out[2][row[splats], splat_index[splats]] >= 0)
+    assert whole_out[2].max() < 32 * 32 and (whole_out[2] >= 0).sum() == splats.sum()
+    parts = [run(lo, hi, parts_out) for lo, hi in ((0, 250), (250, 251), (251, n))]
+    for k in range(6):
         np.testing.assert_array_equal(np.concatenate([p[k] for p in parts]), whole[k])
-    np.testing.assert_array_equal(t2, target)
+    for a, b in zip(parts_out, whole_out, strict=True):
+        np.testing.assert_array_equal(a, b)
 
-    occluded = np.where(RNG.random(need.sum()) < 0.4, 0, -1).astype(np.int32)
-    want = target.copy()
-    want[need] = np.where(occluded >= 0, -1, want[need])
-    drop_blocked(need, occluded, 0, n, target)
-    np.testing.assert_array_equal(target, want)
+    own, splat_to = whole_out[0], whole_out[2]
+    occluded = np.where(RNG.random(m) < 0.4, 0, -1).astype(np.int32)
+    clear = occluded < 0
+    want_own, want_to = own.copy(), splat_to.copy()
+    np.add.at(want_own, row[clear & ~splats], c[clear & ~splats])
+    want_to[row[~clear & splats], splat_index[~clear & splats]] = -1
+    resolve(occluded, (row, splat_index, c), m, own, splat_to)
+    np.testing.assert_array_equal(own, want_own)
+    np.testing.assert_array_equal(splat_to, want_to)
 
 
 def test_chunks_and_threads_leave_a_batch_unchanged():
@@ -141,7 +156,7 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     tr = _tracer("glass_sphere", n, threads=2, chunk=chunk, kmax=kmax)
     batch, stores = list(leaves(tr.results)), list(leaves(tr.stores))
     assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
-    assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(tr.slots)
+    assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(kmax)
     assert sum(a.nbytes for a in stores) == 2 * chunk * render_module._chunk_sample_bytes(
         tr.max_eye, tr.max_light, tr.slots)
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
