@@ -59,7 +59,7 @@ from .camera import (
     camera_project,
     camera_tuple,
 )
-from .geometry import offset_origin, spheres_block
+from .geometry import SEGMENT_END, offset_origin, spheres_block
 from .lights import emission_directional, emission_pdf
 
 __all__ = ["HEURISTICS", "slot_count", "strategy_of_slot"]
@@ -250,10 +250,8 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                     bad += 1
                     continue
                 if shadow:
-                    seg = sub(q, o)
-                    span = length(seg)
-                    tmax = span * (1.0 - 1e-6)
-                    dr = scale(seg, 1.0 / span)
+                    dr = sub(q, o)  # the whole segment: Embree needs no unit direction
+                    tmax = SEGMENT_END
                     if spheres_block(sc, sr, o, dr, tmax):
                         continue
                     for a in range(3):

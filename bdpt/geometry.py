@@ -47,6 +47,10 @@ SceneArrays = namedtuple("SceneArrays", [
 _NO_HIT = np.inf
 #: The ray length embreex starts a closest-hit query with when given no distances.
 EMBREEX_TFAR = np.float32(1e37)
+#: Where a shadow ray stops: its direction is the whole segment between two (offset)
+#: points, so t counts in segments, and it stops a relative 1e-6 short of the far end.
+#: No normalisation is needed, as Embree takes directions of any length.
+SEGMENT_END = 1.0 - 1e-6
 
 
 def default_threads() -> int:
@@ -310,15 +314,12 @@ class Geometry:
         surfaces must be offset by the caller, as :func:`offset_origin` does)."""
         a = np.ascontiguousarray(np.atleast_2d(points_a), dtype=np.float64)
         b = np.ascontiguousarray(np.atleast_2d(points_b), dtype=np.float64)
-        d = b - a
-        dist = np.linalg.norm(d, axis=1)
-        d = d / dist[:, None]
-        o32 = a.astype(np.float32)
-        d32 = d.astype(np.float32)
-        tf = (dist * (1.0 - 1e-6)).astype(np.float32)
-        blocked = self.embree_occluded(o32, d32, tf)
+        d = b - a  # the segment as the ray's direction: t in (0, 1), as the renderer's
+        end = np.full(a.shape[0], SEGMENT_END)
+        blocked = self.embree_occluded(a.astype(np.float32), d.astype(np.float32),
+                                       end.astype(np.float32))
         sph = np.empty(a.shape[0], np.bool_)
-        _spheres_block_many(self.arrays, a, d, dist * (1.0 - 1e-6), sph)
+        _spheres_block_many(self.arrays, a, d, end, sph)
         return blocked | sph
 
     def check_camera(self, camera_doc: dict) -> None:
@@ -373,18 +374,20 @@ def _is_closed(vertices, faces) -> bool:
 
 @jit
 def ray_sphere(cx, cy, cz, r, o, d):
-    """Nearest t > 0 where the ray o + t d (d unit) meets the sphere, inf if none."""
+    """Nearest t > 0 where the ray o + t d meets the sphere, inf if none (``d`` of any
+    length: t counts in units of it, so a segment o -> o + d is t in (0, 1))."""
     oc = (o[0] - cx, o[1] - cy, o[2] - cz)
+    a = dot(d, d)
     b = dot(oc, d)
     c = dot(oc, oc) - r * r
-    disc = b * b - c
+    disc = b * b - a * c  # of a t² + 2 b t + c = 0
     if disc < 0.0:
         return np.inf
     sq = math.sqrt(disc)
-    q = -(b + sq) if b > 0.0 else -(b - sq)  # stable roots q and c / q
+    q = -(b + sq) if b > 0.0 else -(b - sq)  # stable roots q / a and c / q
     if q == 0.0:
         return np.inf
-    t0 = q
+    t0 = q / a
     t1 = c / q
     if t0 > t1:
         t0, t1 = t1, t0
@@ -429,7 +432,8 @@ def closest_hit(sc, sr, ss, p0, e1, e2, tn, n_tri, o, d, t_tri, q_tri, bu, bv):
 
 @jit(inline="always")
 def spheres_block(sc, sr, o, d, tmax):
-    """Whether an analytic sphere meets the ray o + t d (d unit) at some 0 < t < tmax."""
+    """Whether an analytic sphere meets the ray o + t d at some 0 < t < tmax (``d`` of any
+    length, see :func:`ray_sphere`)."""
     for k in range(sr.shape[0]):
         if ray_sphere(sc[k, 0], sc[k, 1], sc[k, 2], sr[k], o, d) < tmax:
             return True
