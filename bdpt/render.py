@@ -25,6 +25,7 @@ import numpy as np
 import lowdisc
 from lowdisc._validate import check_output_size
 
+from ._jit import bind
 from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, resolve, slot_count
 from .dimensions import dims_needed
@@ -413,6 +414,7 @@ class _Tracer:
         self.rays = 0
         self.invalid = 0
         self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
+        self._entries = {}  # kernel -> its compiled function for the tracer's arguments
 
     @staticmethod
     def _batch_buffers(batch, kmax):
@@ -508,6 +510,16 @@ class _Tracer:
         finally:
             numba.set_num_threads(before)
 
+    def _bound(self, kernel, *args):
+        """Call ``kernel`` through the compiled function for these argument types, bound
+        on its first call (:func:`bdpt._jit.bind`): every later call of the tracer passes
+        the same types, as its arguments are its own stores, slices of its own
+        contiguous arrays, embreex's answers and Python ints."""
+        entry = self._entries.get(kernel)
+        if entry is None:
+            entry = self._entries[kernel] = bind(kernel, *args)
+        return entry(*args)
+
     def _walk(self, store, pixel, u):
         """The subpaths of ``pixel.size`` samples, from their first vertices to their
         last, in the first rows of ``store`` (the kernels touch no other); returns the
@@ -515,16 +527,16 @@ class _Tracer:
         G, cam, me, ml = self.G, self.cam.array, self.max_eye, self.max_light
         n = pixel.size
         E, ER, L, LR = store.E, store.ER, store.L, store.LR
-        start(G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n)
+        self._bound(start, G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n)
         # up to one eye and one light ray a path
         rows, o32, d32, tf32 = store.rays
-        ne, m = gather_rays(ER, LR, 0, n, rows, o32, d32, tf32)
+        ne, m = self._bound(gather_rays, ER, LR, 0, n, rows, o32, d32, tf32)
         rays = 0
         while m:
             rays += m
             tfar, prim, bu, bv = self.geo.trace_hits(o32[:m], d32[:m], tf32[:m])
-            ne, m = step(G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR, me, ml, 0,
-                         n, o32, d32, tf32)
+            ne, m = self._bound(step, G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR,
+                                me, ml, 0, n, o32, d32, tf32)
         return rays
 
     def _connect(self, store, n, own, splat, splat_to, bad):
@@ -532,9 +544,10 @@ class _Tracer:
         then what each sample adds to the film (:func:`~bdpt.connect.resolve`); returns
         the number of rays traced."""
         o32, d32, t32 = store.shadow  # up to one shadow ray a slot
-        m = connect(self.G, self.cam.array, self.kmax, self.enabled, self.heuristic, store.E,
-                    store.L, 0, n, own, splat, splat_to, o32, d32, t32, store.pending, bad)
+        m = self._bound(connect, self.G, self.cam.array, self.kmax, self.enabled,
+                        self.heuristic, store.E, store.L, 0, n, own, splat, splat_to, o32,
+                        d32, t32, store.pending, bad)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
-            resolve(occluded, store.pending, m, own, splat_to)
+            self._bound(resolve, occluded, store.pending, m, own, splat_to)
         return m

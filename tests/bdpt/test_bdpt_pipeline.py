@@ -12,9 +12,10 @@ import pytest
 import bdpt
 import lowdisc
 from bdpt.camera import Camera
+from bdpt._jit import bind
 from bdpt.connect import connect, resolve, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
-from bdpt.subpaths import RayState, gather_rays
+from bdpt.subpaths import RayState, gather_rays, start, step
 
 RNG = np.random.default_rng(11)
 
@@ -173,3 +174,40 @@ def test_the_default_batch_is_the_most_whole_chunks_that_fit_the_budget(kmax):
     assert batch % r._CHUNK == 0 and r._MIN_BATCH <= batch <= r._MAX_BATCH
     assert batch == r._MIN_BATCH or batch * per_sample <= r._BATCH_BYTES
     assert batch == r._MAX_BATCH or (batch + r._CHUNK) * per_sample > r._BATCH_BYTES
+
+
+def test_bind_gives_the_function_the_dispatcher_would_run():
+    n = 300
+    rays = [RayState(RNG.normal(size=(n, 3)), RNG.normal(size=(n, 3)), np.zeros((n, 3)),
+                     RNG.random(n) < 0.5) for _ in range(2)]
+
+    def buffers():
+        return (np.zeros(2 * n, np.int64), np.zeros((2 * n, 3), np.float32),
+                np.zeros((2 * n, 3), np.float32), np.zeros(2 * n, np.float32))
+
+    want, got = buffers(), buffers()
+    entry = bind(gather_rays, *rays, 0, n, *got)
+    assert entry(*rays, 0, n, *got) == gather_rays(*rays, 0, n, *want)
+    for a, b in zip(got, want, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch):
+    """A bound kernel does not check the types of its arguments (bdpt._jit.bind), so
+    every call a tracer makes must pass the types of its first: checked here on renders
+    of every built-in scene, with and without light tracing, on two threads."""
+    render_module = sys.modules["bdpt.render"]
+    bound = render_module._Tracer._bound
+    seen = {}
+
+    def checked(tracer, kernel, *args):
+        types = tuple(kernel.typeof_pyval(a) for a in args)
+        assert seen.setdefault((id(tracer), kernel), types) == types, kernel
+        return bound(tracer, kernel, *args)
+
+    monkeypatch.setattr(render_module._Tracer, "_bound", checked)
+    for name in bdpt.scenes.NAMES:
+        for light_tracing in (False, True):
+            bdpt.render(name, spp=2, width=16, height=12, kmax=3, threads=2, seed=1,
+                        light_tracing=light_tracing, batch_size=150)
+    assert {k for _, k in seen} == {start, gather_rays, step, connect, resolve}
