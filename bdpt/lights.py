@@ -63,8 +63,8 @@ def sphere_surface_point(c, r, sign, u0, u1):
     """A uniform point of the sphere and its normal (outward times ``sign``)."""
     z = 1.0 - 2.0 * u0
     rr = math.sqrt(max(0.0, 1.0 - z * z))
-    phi = 2.0 * math.pi * u1
-    d = (rr * math.cos(phi), rr * math.sin(phi), z)
+    cos_phi, sin_phi = cos_sin_2pi(u1)
+    d = (rr * cos_phi, rr * sin_phi, z)
     return madd(c, d, r), scale(d, sign)
 
 

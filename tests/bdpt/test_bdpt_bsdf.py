@@ -188,3 +188,17 @@ def test_dielectric_radiance_and_importance_weights_are_adjoint():
 def test_bad_material_name():
     with pytest.raises(ValueError, match="'metal' is not a valid material type"):
         bsdf.sample("metal", [[0, 0, 1]], [[0, 0, 1]], [[0.5, 0.5]])
+
+
+def test_cos_sin_2pi_matches_extended_precision_at_every_quarter_turn():
+    """The azimuth of every diffuse bounce and emission: the reduction to the nearest
+    quarter turn is exact, so the error is the polynomials' and the rounding of
+    x π/2 — within 2e-16 of cos and sin of 2π u in 80-bit arithmetic (the tolerance
+    allows 1 ulp of 1 beyond that, and a sign or quadrant mistake is O(1))."""
+    edges = np.array([k / 8 for k in range(8)], float)
+    u = np.concatenate([RNG.random(20000), edges, np.nextafter(edges[1:], 0),
+                        np.nextafter(edges, 1), [np.nextafter(1.0, 0)]])
+    got = np.array([bsdf.cos_sin_2pi(x) for x in u])
+    turn = u.astype(np.longdouble) * (2 * np.longdouble("3.14159265358979323846264338327950"))
+    want = np.stack([np.cos(turn), np.sin(turn)], -1)
+    assert float(np.abs(got - want).max()) < 2e-16 + 2.0**-52
