@@ -11,8 +11,8 @@ import pytest
 
 import bdpt
 import lowdisc
-from bdpt.camera import Camera
 from bdpt._jit import bind
+from bdpt.camera import Camera
 from bdpt.connect import connect, resolve, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import RayState, gather_rays, start, step
