@@ -536,7 +536,7 @@ class _Tracer:
             rays += m
             tfar, prim, bu, bv = self.geo.trace_hits(o32[:m], d32[:m], tf32[:m])
             ne, m = self._bound(step, G, cam, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR,
-                                me, ml, 0, n, o32, d32, tf32)
+                                me, ml, o32, d32, tf32)
         return rays
 
     def _connect(self, store, n, own, splat, splat_to, bad):

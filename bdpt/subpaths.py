@@ -170,7 +170,8 @@ def _scatter_pdf(mtype, ior, n, w_from, w_to):
 
 
 @jit
-def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertices, lo, hi):
+def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertices, lo, hi,
+           o32, d32, tfar32, packed):
     """One depth of the eye (``eye``) or light subpaths: turn the hits of the rays of
     subpaths ``rows[lo:hi]`` into vertices and scatter.
 
@@ -178,6 +179,11 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
     spheres are intersected here, exactly). The densities ``pf`` of the new vertex and
     ``pr`` of the one two steps back are computed from the vertex positions, as the
     connections recompute them, so that every technique sees the same numbers.
+
+    Each new ray is also packed for Embree at once, from row ``packed`` on, as
+    :func:`gather_rays` would pack it (returns the row after the last): ``rows`` may be
+    the very array read, as a subpath's ray is packed at a row no later than the one its
+    hit was read from (and ``tfar32`` may be ``tfar`` likewise).
     """
     cam = camera_tuple(cam_array)
     pos, nrm, vprim, vbeta, vpf, vpr, vrt, vdl, vwp, vcp, cnt = W
@@ -255,22 +261,31 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
             ro[i, a] = og[a]
             rd[i, a] = wi[a]
             rbeta[i, a] = beta[a]
+            o32[packed, a] = og[a]
+            d32[packed, a] = wi[a]
         ract[i] = True
+        rows[packed] = i
+        tfar32[packed] = EMBREEX_TFAR
+        packed += 1
+    return packed
 
 
 @jit
 def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max_eye,
-         max_light, lo, hi, o32, d32, tfar32):
-    """One depth of subpaths ``lo .. hi``: Embree's answers for their rays (``rows[:ne]``
-    eye, ``rows[ne:m]`` light) become vertices (:func:`extend`), then the next rays are
-    packed (:func:`gather_rays`, into the same buffers); returns the next ``(ne, m)``.
+         max_light, o32, d32, tfar32):
+    """One depth of the subpaths with rays: Embree's answers for their rays (``rows[:ne]``
+    eye, ``rows[ne:m]`` light) become vertices (:func:`extend`), and the next rays are
+    packed as they are made, into the same buffers and in the order of
+    :func:`gather_rays` (eye rays, then light rays, each by subpath); returns the next
+    ``(ne, m)``.
 
-    One kernel call per depth where three would do: every call from Python unpacks its
+    One kernel call per depth where two would do: every call from Python unpacks its
     dozens of arrays holding the GIL, which the other render threads then wait for.
     """
-    extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, E, ER, True, max_eye, 0, ne)
-    extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR, False, max_light, ne, m)
-    return gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32)
+    ne_next = extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, E, ER, True, max_eye, 0,
+                     ne, o32, d32, tfar32, 0)
+    return ne_next, extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR, False,
+                           max_light, ne, m, o32, d32, tfar32, ne_next)
 
 
 @jit

@@ -211,3 +211,28 @@ def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch
             bdpt.render(name, spp=2, width=16, height=12, kmax=3, threads=2, seed=1,
                         light_tracing=light_tracing, batch_size=150)
     assert {k for _, k in seen} == {start, gather_rays, step, connect, resolve}
+
+
+def test_step_packs_the_next_rays_as_gather_rays_would():
+    """step packs each new ray as it makes it, in place over the rows it reads: at every
+    depth, the same rows and float32 rays as gather_rays packs from the ray states."""
+    n = 700
+    tr = _tracer("glass_sphere", n)
+    pixel = RNG.integers(0, 32 * 32, n)
+    u = tr._samples(pixel, RNG.integers(0, 4, n))
+    store = tr._store(n)
+    E, ER, L, LR = store.E, store.ER, store.L, store.LR
+    start(tr.G, tr.cam.array, pixel, u, E, ER, L, LR, tr.max_eye, tr.max_light, 0, n)
+    rows, o32, d32, t32 = store.rays
+    ne, m = gather_rays(ER, LR, 0, n, rows, o32, d32, t32)
+    depths = 0
+    while m:
+        tfar, prim, bu, bv = tr.geo.trace_hits(o32[:m], d32[:m], t32[:m])
+        ne, m = step(tr.G, tr.cam.array, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR,
+                     tr.max_eye, tr.max_light, o32, d32, t32)
+        want = tuple(np.zeros_like(a) for a in store.rays)
+        assert gather_rays(ER, LR, 0, n, *want) == (ne, m)
+        for got, ref in zip(store.rays, want, strict=True):
+            np.testing.assert_array_equal(got[:m], ref[:m])
+        depths += 1
+    assert depths >= tr.kmax  # the walks went the whole way
