@@ -62,7 +62,7 @@ from .camera import (
 from .geometry import SEGMENT_END, offset_origin, spheres_block
 from .lights import emission_directional, emission_pdf
 
-__all__ = ["HEURISTICS", "slot_count", "strategy_of_slot"]
+__all__ = ["HEURISTICS", "slot_count"]
 
 #: Weighting heuristics: "none" returns the unweighted C*_{s,t} (for single strategies).
 HEURISTICS = ("balance", "power", "none")
@@ -73,12 +73,6 @@ def slot_count(kmax: int) -> int:
     return kmax * (kmax + 3) // 2
 
 
-def strategy_of_slot(kmax: int) -> list[tuple[int, int]]:
-    """The (s, t) of every slot: the order in which :func:`connect` takes the strategies
-    of a path (and packs their shadow rays)."""
-    return [(s, k + 1 - s) for k in range(1, kmax + 1) for s in range(k + 1)]
-
-
 @jit
 def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, splat_to, o32,
             d32, t32, pending, invalid):
@@ -86,8 +80,9 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
 
     A contribution whose visibility is known (s = 0) is added to ``own[i]``, the path's
     sum for its own pixel. Every other one waits for its shadow ray (spheres are tested
-    here, triangles later by Embree): the rays are packed as float32 for Embree, path by
-    path and slot by slot (:func:`strategy_of_slot`), from row 0 of ``o32, d32, t32``, and
+    here, triangles later by Embree): the rays are packed as float32 for Embree, from row
+    0 of ``o32, d32, t32``, path by path, and within a path by light vertex y_{s-1} (s = 0,
+    1, ...; each is read once for all its strategies), then by eye vertex z_{t-1}; and
     for each ``pending = (row, splat_index, c)`` says what it decides (see
     :func:`resolve`). A light-tracing contribution of (s, 1) is written to ``splat[i, s -
     1]`` and its pixel to ``splat_to[i, s - 1]`` (-1 for none) straight away, for
@@ -115,10 +110,24 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
         sum_b = 0.0
         for j in range(kmax):
             splat_to[i, j] = -1
-        for k in range(1, kmax + 1):
-            for s in range(k + 1):
-                t = k + 1 - s
-                if not enabled[s, t] or s > nL or t > nE:
+        for s in range(min(nL, kmax) + 1):
+            if s >= 1:  # y_{s-1}, the same for every t
+                y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
+                ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
+                py = lprim[i, s - 1]
+                m = tri_mat[py] if py < n_tri else sph_mat[py - n_tri]
+                mt_y = mat_type[m]
+                rgb_y = (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2])
+                beta_y = (lbeta[i, s - 1, 0], lbeta[i, s - 1, 1], lbeta[i, s - 1, 2])
+                # towards y_{s-2} (unused for s = 1), and its area conversion
+                w_ym = (lwp[i, s - 1, 0], lwp[i, s - 1, 1], lwp[i, s - 1, 2])
+                cp_y = lcp[i, s - 1]
+            else:
+                y = ny = w_ym = beta_y = rgb_y = (0.0, 0.0, 0.0)
+                mt_y = mat_type[0]
+                cp_y = 0.0
+            for t in range(max(1, 2 - s), min(nE, kmax + 1 - s) + 1):
+                if not enabled[s, t]:
                     continue
                 pt_pr = 0.0
                 ptm_pr = 0.0
@@ -144,16 +153,6 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                     if t >= 3:
                         ptm_pr = emission_pdf(nz, w_zm) * ecp[i, t - 1]
                 else:
-                    y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
-                    ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
-                    py = lprim[i, s - 1]
-                    m = tri_mat[py] if py < n_tri else sph_mat[py - n_tri]
-                    mt_y = mat_type[m]
-                    rgb_y = (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2])
-                    beta_y = (lbeta[i, s - 1, 0], lbeta[i, s - 1, 1], lbeta[i, s - 1, 2])
-                    # towards y_{s-2} (unused for s = 1), and its area conversion
-                    w_ym = (lwp[i, s - 1, 0], lwp[i, s - 1, 1], lwp[i, s - 1, 2])
-                    cp_y = lcp[i, s - 1]
                     if t == 1:
                         # ---- light tracing: connect y_{s-1} to the pinhole and splat
                         pix, wc, dist, cos_c = camera_project(cam, y)
