@@ -30,14 +30,15 @@ import math
 import numpy as np
 
 from ._jit import jit
-from ._vec import dot, normalize, sub
+from ._vec import dot, scale, sub
 
 __all__ = ["Camera"]
 
 # layout of the camera array handed to kernels
 _POS, _FWD, _RIGHT, _UP = 0, 3, 6, 9
 _W, _H, _AREA, _TANW, _TANH = 12, 13, 14, 15, 16
-_SIZE = 17
+_SX, _SY = 17, 18  # raster units per unit of film: W / (2 tan_w), H / (2 tan_h)
+_SIZE = 19
 
 
 class Camera:
@@ -79,6 +80,7 @@ class Camera:
         arr[_W], arr[_H] = self.width, self.height
         arr[_AREA] = 4.0 * tan_w * tan_h
         arr[_TANW], arr[_TANH] = tan_w, tan_h
+        arr[_SX], arr[_SY] = 0.5 * self.width / tan_w, 0.5 * self.height / tan_h
         self.array = arr
         self.position = pos
 
@@ -121,7 +123,7 @@ def camera_tuple(cam):
     """The camera array as a tuple, for kernels to pass to the helpers below without
     reference counting inside their loops."""
     return (cam[0], cam[1], cam[2], cam[3], cam[4], cam[5], cam[6], cam[7], cam[8], cam[9],
-            cam[10], cam[11], cam[12], cam[13], cam[14], cam[15], cam[16])
+            cam[10], cam[11], cam[12], cam[13], cam[14], cam[15], cam[16], cam[17], cam[18])
 
 
 @jit
@@ -164,14 +166,17 @@ def camera_project(cam, p):
     """
     v = sub(p, camera_position(cam))
     dist = math.sqrt(dot(v, v))
-    w = normalize(v)
+    w = scale(v, 1.0 / dist)
     c = w[0] * cam[_FWD] + w[1] * cam[_FWD + 1] + w[2] * cam[_FWD + 2]
     if not (c > 0.0):
         return -1, w, dist, 0.0
-    x = (w[0] * cam[_RIGHT] + w[1] * cam[_RIGHT + 1] + w[2] * cam[_RIGHT + 2]) / (c * cam[_TANW])
-    y = (w[0] * cam[_UP] + w[1] * cam[_UP + 1] + w[2] * cam[_UP + 2]) / (c * cam[_TANH])
-    fx = (x + 1.0) * 0.5 * cam[_W]
-    fy = (1.0 - y) * 0.5 * cam[_H]
+    # the film point (w . right, w . up) / c in units of tan, scaled to raster units: one
+    # division for both coordinates (this runs for every light vertex of every path)
+    ic = 1.0 / c
+    fx = 0.5 * cam[_W] + (w[0] * cam[_RIGHT] + w[1] * cam[_RIGHT + 1]
+                          + w[2] * cam[_RIGHT + 2]) * ic * cam[_SX]
+    fy = 0.5 * cam[_H] - (w[0] * cam[_UP] + w[1] * cam[_UP + 1]
+                          + w[2] * cam[_UP + 2]) * ic * cam[_SY]
     if not (fx >= 0.0 and fx < cam[_W] and fy >= 0.0 and fy < cam[_H]):
         return -1, w, dist, c
     ix = min(int(fx), int(cam[_W]) - 1)

@@ -53,7 +53,6 @@ from ._jit import jit
 from ._vec import dot, length, mul, scale, sub
 from .bsdf import bsdf_eval, bsdf_pdf
 from .camera import (
-    camera_importance,
     camera_pdf_dir,
     camera_position,
     camera_project,
@@ -165,11 +164,12 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                         else:
                             fl = bsdf_eval(mt_y, rgb_y, ny, w_ym, w)
                         cos_y = abs(dot(ny, wc))
-                        g = cos_y * cos_c / (dist * dist) * camera_importance(cam, cos_c)
-                        c = scale(mul(beta_y, fl), g)
+                        # G W_e = cos_y cos_c / d² / (A cos_c⁴) = p(ω) cos_y / d²: the
+                        # camera's density for y as an area density, which MIS needs too
+                        qs_pr = camera_pdf_dir(cam, cos_c) * cos_y / (dist * dist)
+                        c = scale(mul(beta_y, fl), qs_pr)
                         if c[0] == 0.0 and c[1] == 0.0 and c[2] == 0.0:
                             continue
-                        qs_pr = camera_pdf_dir(cam, cos_c) * cos_y / (dist * dist)
                         if s >= 2:
                             qsm_pr = bsdf_pdf(mt_y, ny, w, w_ym) * cp_y
                         o = offset_origin(eps, y, ny, w)
