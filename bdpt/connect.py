@@ -80,9 +80,8 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     A contribution whose visibility is known (s = 0) is added to ``own[i]``, the path's
     sum for its own pixel. Every other one waits for its shadow ray (spheres are tested
     here, triangles later by Embree): the rays are packed as float32 for Embree, from row
-    0 of ``o32, d32, t32``, path by path, and within a path by light vertex y_{s-1} (s = 0,
-    1, ...; each is read once for all its strategies), then by eye vertex z_{t-1}; and
-    for each ``pending = (row, splat_index, c)`` says what it decides (see
+    0 of ``o32, d32, t32``, path by path, and within a path by length k = s + t - 1, then
+    by s; ``pending = (row, splat_index, c)`` says for each what it decides (see
     :func:`resolve`). A light-tracing contribution of (s, 1) is written to ``splat[i, s -
     1]`` and its pixel to ``splat_to[i, s - 1]`` (-1 for none) straight away, for
     :func:`resolve` to take back if blocked. Returns the number of shadow rays;
@@ -109,24 +108,10 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
         sum_b = 0.0
         for j in range(kmax):
             splat_to[i, j] = -1
-        for s in range(min(nL, kmax) + 1):
-            if s >= 1:  # y_{s-1}, the same for every t
-                y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
-                ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
-                py = lprim[i, s - 1]
-                m = tri_mat[py] if py < n_tri else sph_mat[py - n_tri]
-                mt_y = mat_type[m]
-                rgb_y = (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2])
-                beta_y = (lbeta[i, s - 1, 0], lbeta[i, s - 1, 1], lbeta[i, s - 1, 2])
-                # towards y_{s-2} (unused for s = 1), and its area conversion
-                w_ym = (lwp[i, s - 1, 0], lwp[i, s - 1, 1], lwp[i, s - 1, 2])
-                cp_y = lcp[i, s - 1]
-            else:
-                y = ny = w_ym = beta_y = rgb_y = (0.0, 0.0, 0.0)
-                mt_y = mat_type[0]
-                cp_y = 0.0
-            for t in range(max(1, 2 - s), min(nE, kmax + 1 - s) + 1):
-                if not enabled[s, t]:
+        for k in range(1, kmax + 1):
+            for s in range(k + 1):
+                t = k + 1 - s
+                if not enabled[s, t] or s > nL or t > nE:
                     continue
                 pt_pr = 0.0
                 ptm_pr = 0.0
@@ -152,6 +137,16 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                     if t >= 3:
                         ptm_pr = emission_pdf(nz, w_zm) * ecp[i, t - 1]
                 else:
+                    y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
+                    ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
+                    py = lprim[i, s - 1]
+                    m = tri_mat[py] if py < n_tri else sph_mat[py - n_tri]
+                    mt_y = mat_type[m]
+                    rgb_y = (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2])
+                    beta_y = (lbeta[i, s - 1, 0], lbeta[i, s - 1, 1], lbeta[i, s - 1, 2])
+                    # towards y_{s-2} (unused for s = 1), and its area conversion
+                    w_ym = (lwp[i, s - 1, 0], lwp[i, s - 1, 1], lwp[i, s - 1, 2])
+                    cp_y = lcp[i, s - 1]
                     if t == 1:
                         # ---- light tracing: connect y_{s-1} to the pinhole and splat
                         pix, wc, dist, cos_c = camera_project(cam, y)
