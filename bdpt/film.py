@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._jit import jit
+
 __all__ = ["Film", "FORMATS", "load_image", "save_image", "to_srgb8"]
 
 #: File extensions :func:`save_image` understands.
@@ -76,20 +78,21 @@ class Film:
     def _fold(self, j: int, img: np.ndarray) -> None:
         k = int(self.replication_of[j])
         acc = self._open.get(k)
-        if acc is None:
-            self._open[k] = img.copy()
-        else:
-            acc += img
         self._rep_done[k] += 1
         self.passes_done += 1
-        if self._rep_done[k] == self.rep_size[k]:
-            acc = self._open.pop(k)
-            self._total += acc
-            mu = acc / self.rep_size[k]
+        done = self._rep_done[k] == self.rep_size[k]
+        if acc is None:
+            # a replication of one pass (every pass of "mc") completes with its first
+            acc = img if done else img.copy()
+            if not done:
+                self._open[k] = acc
+        else:
+            acc += img
+        if done:
+            self._open.pop(k, None)
             self.reps_done += 1
-            delta = mu - self._mean
-            self._mean += delta / self.reps_done
-            self._m2 += delta * (mu - self._mean)
+            _complete(acc, float(self.rep_size[k]), float(self.reps_done), self._total,
+                      self._mean, self._m2)
 
     def image(self) -> np.ndarray:
         """The mean image over the passes done, (H, W, 3) linear radiance."""
@@ -269,3 +272,21 @@ def _loaded(arr, path) -> np.ndarray:
         return _image(arr, "it", allow_empty=True)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"'{path}' does not hold an (H, W, 3) image: {exc}") from None
+
+
+@jit
+def _complete(acc, size, reps, total, mean, m2):
+    """Take a completed replication's sum ``acc`` of ``size`` passes into the total and
+    into Welford's running mean and sum of squared deviations of the replication means
+    (``reps`` of them with this one), in one pass over the pixels: a replication can be a
+    single pass, so this runs as often as passes complete."""
+    inv_size = 1.0 / size  # exact for the one-pass replications of mc
+    inv_reps = 1.0 / reps
+    for p in range(acc.shape[0]):
+        for c in range(3):
+            a = acc[p, c]
+            total[p, c] += a
+            mu = a * inv_size
+            delta = mu - mean[p, c]
+            mean[p, c] += delta * inv_reps
+            m2[p, c] += delta * (mu - mean[p, c])

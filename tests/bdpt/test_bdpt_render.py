@@ -46,14 +46,17 @@ def test_result_fields():
     assert p.stderr is not None and np.all(p.stderr > 0)
 
 
-def test_film_stderr_is_the_spread_of_the_replication_means():
+@pytest.mark.parametrize("size", [4, 1])
+def test_film_stderr_is_the_spread_of_the_replication_means(size):
     """The film's standard error is sqrt(Σ_k (μ_k - μ)² / (r (r - 1))) over the replication
-    means μ_k (Kollig and Keller 2002, eq. (9)), whatever batches the passes arrive in."""
+    means μ_k (Kollig and Keller 2002, eq. (9)), whatever batches the passes arrive in,
+    for replications of several passes and of one (as "mc" makes them)."""
     from bdpt.film import Film
 
     rng = np.random.default_rng(0)
     passes = rng.random((12, 6, 3))  # 12 passes of a 3 x 2 image
-    rep = np.arange(12) // 4          # 3 replications of 4 passes
+    rep = np.arange(12) // size       # 12 / size replications of size passes
+    r = 12 // size
     film = Film(3, 2, rep)
     # batches of 5 samples over 6 pixels: passes split across batches
     ids = np.arange(12 * 6)
@@ -64,11 +67,11 @@ def test_film_stderr_is_the_spread_of_the_replication_means():
         for i in range(a, b):
             buf[i // 6 - first, i % 6] += passes[i // 6, i % 6]
         film.commit(buf, first, b // 6)
-    mu = passes.reshape(3, 4, 6, 3).mean(axis=1)
+    mu = passes.reshape(r, size, 6, 3).mean(axis=1)
     np.testing.assert_allclose(film.image(), passes.mean(axis=0).reshape(2, 3, 3), rtol=1e-14)
-    se = np.sqrt(((mu - mu.mean(axis=0)) ** 2).sum(axis=0) / 6)
+    se = np.sqrt(((mu - mu.mean(axis=0)) ** 2).sum(axis=0) / (r * (r - 1)))
     np.testing.assert_allclose(film.stderr(), se.reshape(2, 3, 3), rtol=1e-12)
-    assert film.passes_done == 12 and film.reps_done == 3
+    assert film.passes_done == 12 and film.reps_done == r
 
 
 def test_files(tmp_path):
