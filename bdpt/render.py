@@ -32,7 +32,7 @@ from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, chunk_workers, default_threads, run_chunks
 from .scene import Scene, load_scene
-from .subpaths import allocate, gather_rays, start, step
+from .subpaths import allocate, start, step
 
 __all__ = ["RenderResult", "render"]
 
@@ -527,10 +527,9 @@ class _Tracer:
         G, cam, me, ml = self.G, self.cam.array, self.max_eye, self.max_light
         n = pixel.size
         E, ER, L, LR = store.E, store.ER, store.L, store.LR
-        self._bound(start, G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n)
-        # up to one eye and one light ray a path
-        rows, o32, d32, tf32 = store.rays
-        ne, m = self._bound(gather_rays, ER, LR, 0, n, rows, o32, d32, tf32)
+        rows, o32, d32, tf32 = store.rays  # up to one eye and one light ray a path
+        ne, m = self._bound(start, G, cam, pixel, u, E, ER, L, LR, me, ml, 0, n, rows, o32,
+                            d32, tf32)
         rays = 0
         while m:
             rays += m

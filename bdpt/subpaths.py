@@ -31,6 +31,12 @@ A subpath is stored as Veach's vertices with the quantities the connections need
     turns a density towards the predecessor into its area density): the connections
     need both for every strategy, so they are kept rather than recomputed.
 
+Every ray a kernel makes is packed for Embree at once, as float32, with ``tfar32`` =
+:data:`~bdpt.geometry.EMBREEX_TFAR` (the start value embreex uses by itself, see
+:meth:`~bdpt.geometry.Geometry.trace_hits`): a chunk's eye rays in order of subpath, then
+its light rays likewise, ``rows`` naming each ray's subpath. Embree answers in that order,
+which is the order the next depth takes them in, so no pass over the chunk gathers them.
+
 Eye subpaths hold up to kmax + 1 vertices z0 .. z_kmax, light subpaths up to kmax
 vertices y0 .. y_{kmax-1} (fewer when strategies are switched off); a walk stops where
 its ray leaves the scene or its throughput vanishes. There is no Russian roulette: the
@@ -83,9 +89,16 @@ def allocate(n: int, vertices: int) -> tuple[Walk, RayState]:
 
 
 @jit
-def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi):
+def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi, rows, o32, d32,
+          tfar32):
     """Depth 0 for paths ``lo .. hi``: the camera vertex z0 and its ray through the film
-    point (dims 0, 1), the light vertex y0 (dims 2, 3) and its emission ray (dims 6, 7)."""
+    point (dims 0, 1), the light vertex y0 (dims 2, 3) and its emission ray (dims 6, 7).
+
+    The rays are packed for Embree as they are made (see the module docstring): every
+    path has an eye ray (when eye subpaths go past z0), so path ``i``'s is row ``i - lo``,
+    and the light rays follow. Returns ``(ne, m)``: ``rows[:ne]`` are eye subpaths,
+    ``rows[ne:m]`` light subpaths.
+    """
     cam = camera_tuple(cam_array)
     width = int(cam[12])
     c = camera_position(cam)
@@ -102,6 +115,8 @@ def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi):
     de = eye_pair(0)
     dl = light_pair(0)
     dd = light_pair(1)
+    ne = hi - lo if max_eye >= 2 else 0
+    m = ne
     for i in range(lo, hi):
         for a in range(3):
             epos[i, 0, a] = c[a]
@@ -119,7 +134,11 @@ def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi):
                 ero[i, a] = c[a]
                 erd[i, a] = d[a]
                 erbeta[i, a] = 1.0  # α^E_2 = W_e⁽¹⁾ cos θ / p(ω) = 1 (camera.py)
+                o32[i - lo, a] = c[a]
+                d32[i - lo, a] = d[a]
             eract[i] = True
+            rows[i - lo] = i
+            tfar32[i - lo] = EMBREEX_TFAR
 
         lract[i] = False
         lcnt[i] = 0
@@ -157,7 +176,13 @@ def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi):
                     lrd[i, a] = w[a]
                     # α^L_2 = α^L_1 L_e⁽¹⁾ cos θ / p(ω) = α^L_1 for cosine-weighted emission
                     lrbeta[i, a] = lbeta[i, 0, a]
+                    o32[m, a] = o[a]
+                    d32[m, a] = w[a]
                 lract[i] = True
+                rows[m] = i
+                tfar32[m] = EMBREEX_TFAR
+                m += 1
+    return ne, m
 
 
 @jit
@@ -180,10 +205,10 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
     ``pr`` of the one two steps back are computed from the vertex positions, as the
     connections recompute them, so that every technique sees the same numbers.
 
-    Each new ray is also packed for Embree at once, from row ``packed`` on, as
-    :func:`gather_rays` would pack it (returns the row after the last): ``rows`` may be
-    the very array read, as a subpath's ray is packed at a row no later than the one its
-    hit was read from (and ``tfar32`` may be ``tfar`` likewise).
+    Each new ray is also packed for Embree at once (see the module docstring), from row
+    ``packed`` on; returns the row after the last. ``rows`` may be the very array read,
+    as a subpath's ray is packed at a row no later than the one its hit was read from (and
+    ``tfar32`` may be ``tfar`` likewise).
     """
     cam = camera_tuple(cam_array)
     pos, nrm, vprim, vbeta, vpf, vpr, vrt, vdl, vwp, vcp, cnt = W
@@ -275,9 +300,8 @@ def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max
          max_light, o32, d32, tfar32):
     """One depth of the subpaths with rays: Embree's answers for their rays (``rows[:ne]``
     eye, ``rows[ne:m]`` light) become vertices (:func:`extend`), and the next rays are
-    packed as they are made, into the same buffers and in the order of
-    :func:`gather_rays` (eye rays, then light rays, each by subpath); returns the next
-    ``(ne, m)``.
+    packed as they are made, into the same buffers (see the module docstring); returns
+    the next ``(ne, m)``.
 
     One kernel call per depth where two would do: every call from Python unpacks its
     dozens of arrays holding the GIL, which the other render threads then wait for.
@@ -286,28 +310,3 @@ def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max
                      ne, o32, d32, tfar32, 0)
     return ne_next, extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR, False,
                            max_light, ne, m, o32, d32, tfar32, ne_next)
-
-
-@jit
-def gather_rays(ER, LR, lo, hi, rows, o32, d32, tfar32):
-    """Pack the active eye rays of subpaths ``lo .. hi``, then their active light rays,
-    as float32 for Embree, each with ``tfar32`` = :data:`~bdpt.geometry.EMBREEX_TFAR` (the
-    start value embreex uses by itself, see :meth:`~bdpt.geometry.Geometry.trace_hits`).
-
-    Returns ``(ne, m)``: ``rows[:ne]`` are eye subpaths, ``rows[ne:m]`` light subpaths.
-    """
-    ne = _pack(ER.active, ER.o, ER.d, lo, hi, rows, o32, d32, tfar32, 0)
-    return ne, _pack(LR.active, LR.o, LR.d, lo, hi, rows, o32, d32, tfar32, ne)
-
-
-@jit(inline="always")
-def _pack(act, o, d, lo, hi, rows, o32, d32, tfar32, m):
-    for i in range(lo, hi):
-        if act[i]:
-            rows[m] = i
-            for a in range(3):
-                o32[m, a] = o[i, a]
-                d32[m, a] = d[i, a]
-            tfar32[m] = EMBREEX_TFAR
-            m += 1
-    return m

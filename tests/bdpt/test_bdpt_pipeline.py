@@ -15,7 +15,7 @@ from bdpt._jit import bind
 from bdpt.camera import Camera
 from bdpt.connect import connect, resolve, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
-from bdpt.subpaths import RayState, gather_rays, start, step
+from bdpt.subpaths import start, step
 
 RNG = np.random.default_rng(11)
 
@@ -31,24 +31,50 @@ def _tracer(name, n, *, threads=1, chunk=1024, kmax=None):
     return render_module._Tracer(geo, cam, sampler, kmax, on, 0, threads, n, chunk=chunk)
 
 
-def test_gather_rays_packs_the_active_rows_of_a_range_like_numpy():
-    n = 500
-    rays = [RayState(RNG.normal(size=(n, 3)), RNG.normal(size=(n, 3)), np.zeros((n, 3)),
-                     RNG.random(n) < p) for p in (0.3, 0.7)]
-    rows = np.full(2 * n, -7, np.int64)
-    o32 = np.zeros((2 * n, 3), np.float32)
-    d32 = np.zeros((2 * n, 3), np.float32)
-    t32 = np.zeros(2 * n, np.float32)
-    lo, hi = 123, 401
-    ne, m = gather_rays(rays[0], rays[1], lo, hi, rows, o32, d32, t32)
-    want = [lo + np.flatnonzero(r.active[lo:hi]) for r in rays]
-    assert ne == want[0].size and m == ne + want[1].size
-    np.testing.assert_array_equal(rows[:m], np.concatenate(want))
-    np.testing.assert_array_equal(o32[:m], np.concatenate(
-        [r.o[w] for r, w in zip(rays, want, strict=True)]).astype(np.float32))
-    np.testing.assert_array_equal(d32[:m], np.concatenate(
-        [r.d[w] for r, w in zip(rays, want, strict=True)]).astype(np.float32))
-    assert np.all(t32[:m] == EMBREEX_TFAR) and np.all(rows[m:] == -7)
+def _packed(ER, LR, lo, hi):
+    """The rays of subpaths ``lo .. hi`` as the kernels must pack them for Embree, in plain
+    NumPy: the active eye rays by subpath, then the active light rays."""
+    want = [lo + np.flatnonzero(r.active[lo:hi]) for r in (ER, LR)]
+    rows = np.concatenate(want)
+    o = np.concatenate([r.o[w] for r, w in zip((ER, LR), want, strict=True)])
+    d = np.concatenate([r.d[w] for r, w in zip((ER, LR), want, strict=True)])
+    return want[0].size, rows, o.astype(np.float32), d.astype(np.float32)
+
+
+def _check_packed(ne, m, store, lo, hi):
+    want_ne, rows, o, d = _packed(store.ER, store.LR, lo, hi)
+    assert (ne, m) == (want_ne, rows.size)
+    got_rows, o32, d32, t32 = store.rays
+    np.testing.assert_array_equal(got_rows[:m], rows)
+    np.testing.assert_array_equal(o32[:m], o)
+    np.testing.assert_array_equal(d32[:m], d)
+    assert np.all(t32[:m] == EMBREEX_TFAR)
+
+
+def test_start_and_step_pack_the_rays_they_make_as_numpy_gathers_them():
+    """Each kernel packs a ray as it makes it (step in place over the rows it reads): at
+    every depth, the rows and float32 rays NumPy gathers from the ray states; start
+    packs a range's eye rays from row 0 whatever the range."""
+    n, lo = 700, 60
+    tr = _tracer("glass_sphere", n)
+    pixel = RNG.integers(0, 32 * 32, n)
+    u = tr._samples(pixel, RNG.integers(0, 4, n))
+    store = tr._store(n)
+    E, ER, L, LR = store.E, store.ER, store.L, store.LR
+    rows, o32, d32, t32 = store.rays
+    args = (tr.G, tr.cam.array, pixel, u, E, ER, L, LR, tr.max_eye, tr.max_light)
+    _check_packed(*start(*args, lo, n, rows, o32, d32, t32), store, lo, n)
+    ne, m = start(*args, 0, n, rows, o32, d32, t32)
+    _check_packed(ne, m, store, 0, n)
+    assert ne == n and m > n // 2  # every path an eye ray, most a light ray
+    depths = 0
+    while m:
+        tfar, prim, bu, bv = tr.geo.trace_hits(o32[:m], d32[:m], t32[:m])
+        ne, m = step(tr.G, tr.cam.array, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR,
+                     tr.max_eye, tr.max_light, o32, d32, t32)
+        _check_packed(ne, m, store, 0, n)
+        depths += 1
+    assert depths >= tr.kmax  # the walks went the whole way
 
 
 def test_trace_hits_answers_as_embreex_without_distances():
@@ -177,17 +203,18 @@ def test_the_default_batch_is_the_most_whole_chunks_that_fit_the_budget(kmax):
 
 
 def test_bind_gives_the_function_the_dispatcher_would_run():
-    n = 300
-    rays = [RayState(RNG.normal(size=(n, 3)), RNG.normal(size=(n, 3)), np.zeros((n, 3)),
-                     RNG.random(n) < 0.5) for _ in range(2)]
+    m = 900
+    occluded = np.where(RNG.random(m) < 0.5, 0, -1).astype(np.int32)
+    pending = (np.sort(RNG.integers(0, 300, m)).astype(np.int32),
+               RNG.integers(-1, 4, m).astype(np.int32), RNG.random((m, 3)))
 
-    def buffers():
-        return (np.zeros(2 * n, np.int64), np.zeros((2 * n, 3), np.float32),
-                np.zeros((2 * n, 3), np.float32), np.zeros(2 * n, np.float32))
+    def film():
+        return RNG.random((300, 3)), RNG.integers(-1, 50, (300, 4)).astype(np.int32)
 
-    want, got = buffers(), buffers()
-    entry = bind(gather_rays, *rays, 0, n, *got)
-    assert entry(*rays, 0, n, *got) == gather_rays(*rays, 0, n, *want)
+    want = film()
+    got = tuple(a.copy() for a in want)
+    resolve(occluded, pending, m, *want)
+    bind(resolve, occluded, pending, m, *got)(occluded, pending, m, *got)
     for a, b in zip(got, want, strict=True):
         np.testing.assert_array_equal(a, b)
 
@@ -210,29 +237,4 @@ def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch
         for light_tracing in (False, True):
             bdpt.render(name, spp=2, width=16, height=12, kmax=3, threads=2, seed=1,
                         light_tracing=light_tracing, batch_size=150)
-    assert {k for _, k in seen} == {start, gather_rays, step, connect, resolve}
-
-
-def test_step_packs_the_next_rays_as_gather_rays_would():
-    """step packs each new ray as it makes it, in place over the rows it reads: at every
-    depth, the same rows and float32 rays as gather_rays packs from the ray states."""
-    n = 700
-    tr = _tracer("glass_sphere", n)
-    pixel = RNG.integers(0, 32 * 32, n)
-    u = tr._samples(pixel, RNG.integers(0, 4, n))
-    store = tr._store(n)
-    E, ER, L, LR = store.E, store.ER, store.L, store.LR
-    start(tr.G, tr.cam.array, pixel, u, E, ER, L, LR, tr.max_eye, tr.max_light, 0, n)
-    rows, o32, d32, t32 = store.rays
-    ne, m = gather_rays(ER, LR, 0, n, rows, o32, d32, t32)
-    depths = 0
-    while m:
-        tfar, prim, bu, bv = tr.geo.trace_hits(o32[:m], d32[:m], t32[:m])
-        ne, m = step(tr.G, tr.cam.array, u, rows, tfar, prim, bu, bv, ne, m, E, ER, L, LR,
-                     tr.max_eye, tr.max_light, o32, d32, t32)
-        want = tuple(np.zeros_like(a) for a in store.rays)
-        assert gather_rays(ER, LR, 0, n, *want) == (ne, m)
-        for got, ref in zip(store.rays, want, strict=True):
-            np.testing.assert_array_equal(got[:m], ref[:m])
-        depths += 1
-    assert depths >= tr.kmax  # the walks went the whole way
+    assert {k for _, k in seen} == {start, step, connect, resolve}
