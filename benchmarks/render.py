@@ -78,6 +78,7 @@ class _Recorder:
         Geometry.trace_hits, Geometry.trace_occluded = self._orig
 
 
+ROUNDS = 8  # alternating runs of the renderer and of raw embreex, the best of each kept
 _RAW_CALL = 2048  # rays per embreex call of the ceiling: large enough, cache-friendly
 
 
@@ -113,10 +114,12 @@ def _raw_embree(geo, calls, threads):
 
 
 def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threads,
-               rounds=4):
+               rounds=ROUNDS):
     """Renderer and raw embreex, measured alternately ``rounds`` times; the best of each
     (the machine may be shared, and the least disturbed run is the closest to its
-    capability). CPU seconds are reported too: they hardly depend on other load."""
+    capability; the raw runs are the shorter, so with few rounds they are the likelier to
+    find a quiet moment, which would bias the ratio down). CPU seconds are reported too:
+    they depend less on other load."""
     scene = bdpt.scenes.get(name)
     kw = dict(width=width, height=height, spp=spp, kmax=kmax, light_tracing=light_tracing,
               seed=1, threads=threads)
@@ -281,15 +284,14 @@ def report(tp, q, quick):
             f"{t['cpu_samples_per_s'] / 1e3:.0f} |")
     lines += ["", "Raw embreex traces the renderer's rays alone, in calls of 2048 rays on the "
               "same number of threads (each thread taking the next call). Wall-clock numbers "
-              "are the best of four alternating runs of each; the CPU-time ratio (raw embreex's "
-              "CPU seconds over the renderer's, same rays) and the samples per CPU-second depend"
-              " less on other work sharing the machine. Embree's share of the renderer's CPU is "
-              "the CPU time of the renderer's own Embree calls (in the recorded render); it is "
-              "above the CPU-time ratio "
-              "by as much as Embree runs slower among the renderer's kernels than alone. The "
-              "k samples/s/core target is half of the 0.16 M samples/s/core the issue derives "
-              "for kmax = 6 from "
-              "5-7 M Embree rays/s/thread.", "",
+              f"are the best of {ROUNDS} alternating runs of each; the CPU-time ratio (raw "
+              "embreex's CPU seconds over the renderer's, same rays) and the samples per "
+              "CPU-second depend less on other work sharing the machine. Embree's share of "
+              "the renderer's CPU is the CPU time of the renderer's own Embree calls (in the "
+              "recorded render); it is above the CPU-time ratio by as much as Embree runs "
+              "slower among the renderer's kernels than alone. The k samples/s/core target is "
+              "half of the 0.16 M samples/s/core the issue derives for kmax = 6 from 5-7 M "
+              "Embree rays/s/thread.", "",
               "## Equal-time RMSE on glass_sphere: this BDPT against Mitsuba 3's path tracer",
               ""]
     if q is None:
