@@ -55,7 +55,6 @@ from .bsdf import DIFFUSE, bsdf_pdf, bsdf_sample, delta_factor
 from .camera import (
     camera_pdf_dir,
     camera_position,
-    camera_project,
     camera_ray,
     camera_tuple,
 )
@@ -236,7 +235,9 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
         w = scale(edge, 1.0 / dist)  # from the predecessor to the new vertex
         # pf: the predecessor generating this vertex (solid angle, or delta factor, to area)
         if v == 1 and eye:
-            _, _, _, cos_c = camera_project(cam, p)
+            # the camera's ray: z0's "normal" is the optical axis, so this is the cos θ
+            # camera_project gives (the same operations on the same numbers)
+            cos_c = dot(n_prev, w)
             pdf_dir = camera_pdf_dir(cam, cos_c) if cos_c > 0.0 else 0.0
         elif v == 1:
             pdf_dir = emission_pdf(n_prev, w)
