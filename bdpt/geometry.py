@@ -86,22 +86,35 @@ def chunk_workers(n: int, threads: int, chunk: int) -> int:
     return max(1, min(threads, -(-n // chunk)))
 
 
+def chunk_bounds(n: int, chunk: int, workers: int) -> list[int]:
+    """Where :func:`run_chunks` cuts ``range(n)``: chunks of ``chunk`` items, but on
+    several workers the last ``workers`` chunks' worth in quarter chunks, so the worker
+    done first waits for at most a quarter chunk of another's."""
+    if workers == 1:
+        return [min(n, c * chunk) for c in range(-(-n // chunk) + 1)]
+    head = max(0, n - workers * chunk) // chunk * chunk
+    quarter = -(-chunk // 4)
+    return list(range(0, head, chunk)) + list(range(head, n, quarter)) + [n]
+
+
 def run_chunks(fn, n: int, threads: int, chunk: int, first=None):
-    """Call ``fn(lo, hi)`` on the consecutive chunks of ``chunk`` items of ``range(n)``,
-    on up to ``threads`` threads that each take the next chunk as soon as they are done
-    with one; results in chunk order. The calling thread is one of them, and calls
-    ``first()`` (if given) before it takes a chunk.
+    """Call ``fn(lo, hi)`` on consecutive chunks of ``range(n)`` (:func:`chunk_bounds`:
+    ``chunk`` items each, smaller at the end), on up to ``threads`` threads that each
+    take the next chunk as soon as they are done with one; results in chunk order. The
+    calling thread is one of them, and calls ``first()`` (if given) before it takes a
+    chunk.
 
     Paths differ widely in cost (a pixel that sees the glass ball against one that sees a
     wall), so equal halves of a batch keep one thread waiting for the other; several
-    chunks per thread, taken in turn, even that out. ``fn`` must release the GIL for its
+    chunks per thread, taken in turn, even that out, and smaller ones at the end leave
+    less to wait for. ``fn`` must release the GIL for its
     work (Numba ``nogil`` kernels and embreex do). Should the calling thread be interrupted
     (Ctrl-C), no further chunk starts and the other threads' chunks finish before the
     exception goes on.
     """
-    k = -(-n // chunk)
-    bounds = [min(n, c * chunk) for c in range(k + 1)]
     workers = chunk_workers(n, threads, chunk)
+    bounds = chunk_bounds(n, chunk, workers)
+    k = len(bounds) - 1
     if workers == 1:
         if first is not None:
             first()

@@ -159,7 +159,12 @@ def test_chunks_and_threads_leave_a_batch_unchanged():
 def test_run_chunks_covers_the_range_in_order_on_several_threads():
     threads = set()
     out = run_chunks(lambda lo, hi: threads.add(threading.get_ident()) or (lo, hi), 1000, 2, 64)
-    assert 1 <= len(threads) <= 2 and out == [(lo, min(lo + 64, 1000)) for lo in range(0, 1000, 64)]
+    # whole chunks up to the last whole chunk start before 1000 - 2 * 64, then quarters
+    want = [(lo, lo + 64) for lo in range(0, 832, 64)] + [
+        (lo, min(lo + 16, 1000)) for lo in range(832, 1000, 16)]
+    assert 1 <= len(threads) <= 2 and out == want
+    assert run_chunks(lambda lo, hi: (lo, hi), 1000, 1, 64) == [
+        (lo, min(lo + 64, 1000)) for lo in range(0, 1000, 64)]  # one thread: no one waits
     assert run_chunks(lambda lo, hi: (lo, hi), 10, 4, 64) == [(0, 10)]
     assert run_chunks(lambda lo, hi: (lo, hi), 0, 2, 64) == []
 
