@@ -39,9 +39,9 @@ __all__ = ["RenderResult", "render"]
 _CHUNK = 1 << 10  # samples a thread takes at a time
 # Without a batch_size, a batch takes as many samples as fit in _BATCH_BYTES, from
 # _MIN_BATCH (chunks enough to even out two threads) to _MAX_BATCH: every batch ends with
-# a thread waiting for the others' last chunk, so fewer batches waste less (on two threads
-# 32768 samples measured up to about 5 % faster than 8192; 65536 was slower on
-# glass_sphere).
+# a thread waiting for the others' last (quarter) chunk, so fewer batches waste less (on
+# two threads 32768 samples measured up to about 5 % faster than 8192; 65536 was slower
+# on glass_sphere).
 _BATCH_BYTES = 64 << 20
 _MIN_BATCH = 8 * _CHUNK
 _MAX_BATCH = 1 << 15
@@ -255,7 +255,8 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         image does not depend on it.
     batch_size : int, optional
         Samples traced together (memory grows with it; the image does not depend on it).
-        Default: as many as fit in 64 MiB of contributions, from 8192 to 32768.
+        Default: as many as fit in 64 MiB of batch storage (what each sample adds to
+        the film, and its sampler coordinates), from 8192 to 32768.
 
     Returns
     -------
@@ -376,12 +377,12 @@ class _Tracer:
     the next chunk when done with one: a chunk's subpaths are walked depth by depth (one
     Embree call per depth for its eye and light rays), then connected (one occlusion call)
     and resolved into what each sample adds to the film, all on one thread, and no thread
-    waits for the other between depths. The subpaths, per-strategy contributions and ray
-    buffers a chunk needs are a chunk's worth of storage taken from a pool, one set per
-    thread: they stay in that core's caches, and do not grow with the batch, which holds
-    only each sample's sum for its own pixel and its splats (and the sampler's
-    coordinates). Every ray buffer is written in
-    float32 by the kernels themselves. The calling thread also computes the sampler's
+    waits for the other between depths. The subpaths, shadow rays (with what each
+    decides) and ray buffers a chunk needs are a chunk's worth of storage taken from a
+    pool, one set per thread: they stay in that core's caches, and do not grow with the
+    batch, which holds only each sample's sum for its own pixel and its splats (and the
+    sampler's coordinates). Every ray buffer is written in float32 by the kernels
+    themselves. The calling thread also computes the sampler's
     coordinates of the next batch and adds the batch before to the film (serially, so
     that contributions are added in the same order whatever the thread count) while the
     other threads trace: the batches' results alternate between two sets of storage.
