@@ -218,9 +218,12 @@ def quality(*, width, height, master_spp, master_reps, budget, threads):
     out = {"resolution": f"{width}x{height}", "kmax": kmax, "master_spp": master_spp,
            "master_seconds": master_s, "budget_s": budget}
 
-    # BDPT: calibrate spp for the budget, then render once
-    cal = bdpt.render(scene, spp=4, seed=7, width=width, height=height, threads=threads)
-    spp = max(1, int(budget / cal.seconds * 4))
+    # BDPT: calibrate spp for the budget, then render once; the calibration takes a few
+    # batches (at 4 spp it was under one, its time mostly set-up and noise)
+    cal_spp = 32
+    cal = bdpt.render(scene, spp=cal_spp, seed=7, width=width, height=height,
+                      threads=threads)
+    spp = max(1, int(budget / cal.seconds * cal_spp))
     r = bdpt.render(scene, spp=spp, seed=8, width=width, height=height, threads=threads)
     e = _corrected_rmse(r.image, master, master_var)
     out["bdpt"] = {"spp": spp, "seconds": r.seconds, "rmse": e,
