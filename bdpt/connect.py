@@ -179,8 +179,8 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                         rgb_z = (mat_rgb[mz, 0], mat_rgb[mz, 1], mat_rgb[mz, 2])
                         w_zm = (ewp[i, t - 1, 0], ewp[i, t - 1, 1], ewp[i, t - 1, 2])
                         yz = sub(z, y)
-                        dist = length(yz)
-                        w = scale(yz, 1.0 / dist)  # from y towards z
+                        inv_d = 1.0 / length(yz)
+                        w = scale(yz, inv_d)  # from y towards z
                         wn = scale(w, -1.0)
                         if s == 1:
                             f = emission_directional(ny, w)
@@ -190,7 +190,7 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
                         fe = bsdf_eval(mt_z, rgb_z, nz, w_zm, wn)
                         cos_y = abs(dot(ny, w))
                         cos_z = abs(dot(nz, w))
-                        inv_d2 = 1.0 / (dist * dist)
+                        inv_d2 = inv_d * inv_d  # as the walks convert densities
                         beta_z = (ebeta[i, t - 1, 0], ebeta[i, t - 1, 1], ebeta[i, t - 1, 2])
                         c = scale(mul(mul(beta_y, fl), mul(fe, beta_z)), cos_y * cos_z * inv_d2)
                         if c[0] == 0.0 and c[1] == 0.0 and c[2] == 0.0:

@@ -231,8 +231,9 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
         prev = (pos[i, v - 1, 0], pos[i, v - 1, 1], pos[i, v - 1, 2])
         n_prev = (nrm[i, v - 1, 0], nrm[i, v - 1, 1], nrm[i, v - 1, 2])
         edge = sub(p, prev)
-        dist = length(edge)
-        w = scale(edge, 1.0 / dist)  # from the predecessor to the new vertex
+        inv_d = 1.0 / length(edge)
+        w = scale(edge, inv_d)  # from the predecessor to the new vertex
+        inv_d2 = inv_d * inv_d  # both area conversions below: one division a vertex
         # pf: the predecessor generating this vertex (solid angle, or delta factor, to area)
         if v == 1 and eye:
             # the camera's ray: z0's "normal" is the optical axis, so this is the cos θ
@@ -253,7 +254,7 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
                 rev = _scatter_pdf(mt_prev, mat_ior[m_prev], n_prev, w, w_pp)
                 vpr[i, v - 2] = rev * vcp[i, v - 1]
                 vrt[i, v - 2] = vpr[i, v - 2] / vpf[i, v - 2]
-        pf = pdf_dir * abs(dot(nn, w)) / (dist * dist)
+        pf = pdf_dir * abs(dot(nn, w)) * inv_d2
         if not (pf > 0.0 and pf < np.inf):
             continue
         beta = (rbeta[i, 0], rbeta[i, 1], rbeta[i, 2])
@@ -262,7 +263,7 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
             nrm[i, v, a] = nn[a]
             vbeta[i, v, a] = beta[a]
             vwp[i, v, a] = -w[a]
-        vcp[i, v] = abs(dot(n_prev, w)) / (dist * dist)
+        vcp[i, v] = abs(dot(n_prev, w)) * inv_d2
         vprim[i, v] = prim
         vpf[i, v] = pf
         vpr[i, v] = 0.0
