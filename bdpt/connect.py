@@ -281,9 +281,6 @@ def resolve(occluded, pending, m, own, splat_to):
     says whose it is — a contribution ``c`` to path ``row``'s own pixel, added to
     ``own[row]`` if the ray is clear, or the splat ``splat_index`` of that path, taken
     out of the image (``splat_to`` -1) if blocked.
-
-    Every strategy but light tracing lands on the path's own pixel, so the film takes
-    kmax + 1 additions a path instead of one a strategy.
     """
     p_row, p_splat, p_c = pending
     for e in range(m):

@@ -12,6 +12,7 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -87,17 +88,14 @@ def test_math_is_mathml_built_in(site):
 
 
 def test_a_formula_that_cannot_be_converted_stops_the_build():
-    class Page:
-        class file:
-            src_path = "theory/x.md"
-
-    ok = hooks.on_page_content('<p><span class="arithmatex">\\(a &lt; b_i\\)</span></p>', Page,
+    page = SimpleNamespace(file=SimpleNamespace(src_path="theory/x.md"))  # what it reads
+    ok = hooks.on_page_content('<p><span class="arithmatex">\\(a &lt; b_i\\)</span></p>', page,
                                {}, None)
     # the TeX was unescaped before conversion: "<" is an operator, not the text "lt"
     assert "<math " in ok and "<msub><mi>b</mi><mi>i</mi></msub>" in ok
     assert "lt" not in ok and "\\(" not in ok
     with pytest.raises(ValueError, match=r"theory/x\.md.*\\nosuchmacro"):
-        hooks.on_page_content('<div class="arithmatex">\\[\\nosuchmacro{x}\\]</div>', Page,
+        hooks.on_page_content('<div class="arithmatex">\\[\\nosuchmacro{x}\\]</div>', page,
                               {}, None)
 
 

@@ -85,16 +85,12 @@ def _cut_contributions(geo, cam, on, E1, L1, heuristic):
     k = n - 1
     s, t = np.indices(on.shape)
     on = on & (s + t - 1 == k)  # the path's length alone (module docstring)
-    S = slot_count(KMAX)
-    own = np.zeros((n, 3))
-    splat = np.zeros((n, KMAX, 3))
-    splat_to = np.zeros((n, KMAX), np.int32)
-    rays = (np.zeros((n * S, 3), np.float32), np.zeros((n * S, 3), np.float32),
-            np.zeros(n * S, np.float32))
-    pending = (np.zeros(n * S, np.int32), np.zeros(n * S, np.int32), np.zeros((n * S, 3)))
-    bad = np.zeros(n, np.int32)
+    tracer = sys.modules["bdpt.render"]._Tracer  # the renderer's own buffers for n paths
+    own, splat, splat_to, bad = tracer._batch_buffers(n, KMAX)[0]
+    chunk = tracer._chunk_buffers(n, slot_count(KMAX))
+    pending = chunk["pending"]
     m = connect(geo.arrays, cam.array, KMAX, on, heuristic, E1, L1, 0, n, own, splat,
-                splat_to, *rays, pending, bad)
+                splat_to, *chunk["shadow"], pending, bad)
     resolve(np.full(m, -1, np.int32), pending, m, own, splat_to)
     assert bad.sum() == 0
     # the last cut is s = k, t = 1: light tracing, splatted

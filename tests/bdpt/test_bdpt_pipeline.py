@@ -103,10 +103,8 @@ def test_connect_packs_shadow_rays_path_by_path_and_resolve_matches_numpy():
 
     def run(lo, hi, out):
         own, splat, splat_to = out
-        rays = (np.zeros(((hi - lo) * S, 3), np.float32), np.zeros(((hi - lo) * S, 3),
-                np.float32), np.zeros((hi - lo) * S, np.float32))
-        pending = (np.zeros((hi - lo) * S, np.int32), np.zeros((hi - lo) * S, np.int32),
-                   np.zeros(((hi - lo) * S, 3)))
+        chunk = tr._chunk_buffers(hi - lo, S)  # the tracer's own buffers for the range
+        rays, pending = chunk["shadow"], chunk["pending"]
         m = connect(tr.G, tr.cam.array, kmax, tr.enabled, 0, E, L, lo, hi, own, splat,
                     splat_to, *rays, pending, np.zeros(n, np.int32))
         return [a[:m] for a in rays + pending]
