@@ -34,37 +34,83 @@ vertices, eye-side ← for the rest), the weights depend only on the ratios
 so walking from the connection outwards the ratios multiply vertex by vertex:
 r_j = Π (pr / pf) over the vertices passed. The stored ``pf`` of a subpath vertex is its
 own-direction density and ``pr`` the other direction's; the four densities at the
-junction (of y_{s-1}, y_{s-2}, z_{t-1}, z_{t-2}) depend on the connection and are
-computed here (pbrt-v3's ``MISWeight`` does the same). The balance heuristic is
+junction (of y_{s-1}, y_{s-2}, z_{t-1}, z_{t-2}) depend on the connection (pbrt-v3's
+``MISWeight`` recomputes them the same way). The balance heuristic is
 w_{s,t} = p_s / Σ_i p_i = 1 / (1 + Σ_{i≠s} p_i / p_s) (Veach 1997, Sec. 9.2.2, with equal
 sample counts; the paper's eq. (6)); the power heuristic squares every ratio (Veach 1997,
-Sec. 9.2.4, β = 2). A strategy that would connect at a specular vertex cannot produce the path:
-it is left out of the sum, and its own contribution is zero because a delta BSDF
-evaluates to zero — both exactly, without a NaN. Only enabled strategies enter the sums,
-so a restricted renderer (a path tracer: s <= 1; a light tracer: t = 1) is itself
-unbiased.
+Sec. 9.2.4, β = 2). A strategy that would connect at a specular vertex cannot produce the
+path: it is left out of the sum, and its own contribution is zero — both exactly, without
+a NaN. Only enabled strategies enter the sums, so a restricted renderer (a path tracer:
+s <= 1; a light tracer: t = 1) is itself unbiased.
+
+Of the four junction densities, two do not depend on the connection at all. The only
+non-specular surface is the Lambertian, whose density of a direction depends on the other
+direction only through its side of the surface, and a connection contributes only from
+the side its predecessor lies on: the density with which z_{t-1} would send the walk on
+to z_{t-2} is |cos θ| / π towards z_{t-2} (the cosine emission of a light, for s = 0, is
+the same), and likewise at y_{s-1}. The other two are the connection's own: both are
+G / π for a connection of two surface vertices (|cos θ_y| / π |cos θ_z| / d², either
+way), the light's area density for s = 0 and the camera's for t = 1. So the weight of
+(s, t) is 1 / (1 + P^β (E_{k, t-1} + L_{k, s-1})) with P that connection density, where
+E_{k,v} sums the eye-side ratios past the connection factor for strategies of length k
+connecting at z_v, and L_{k,a} the light-side ones at y_a. Both depend on the subpaths
+alone; each is a Horner sum outwards from the subpath's start, P_u = rt_u^β (c_u +
+P_{u-1}) with c_u whether the strategy it stands for counts (the recursive form of van
+Antwerpen 2011 and Georgiev 2012), finished with the junction's two terms.
+
+Vectorised evaluation
+---------------------
+A chunk is connected in blocks of :data:`BLOCK` paths. The vertices of a block are first
+laid out field by field, one row of :data:`BLOCK` paths each, with what the connections
+need of them (position, normal, α f_s, which side they connect from, densities); then
+E and L are computed row by row, and every strategy is one loop over the block's paths
+with no branch in it, which the compiler turns into SIMD instructions. The rows are
+addressed at offsets fixed at compile time, which is what lets it prove that the loops'
+stores do not overlap their loads. Each strategy's shadow rays are then packed in path
+order, so for each path its contributions still reach its pixel in the order of (k, s),
+as they did path by path.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._jit import jit
-from ._vec import dot, length, mul, scale, sub
-from .bsdf import bsdf_eval, bsdf_pdf
-from .camera import (
-    camera_pdf_dir,
-    camera_position,
-    camera_project,
-    camera_tuple,
-)
-from .geometry import SEGMENT_END, offset_origin, spheres_block
-from .lights import emission_directional, emission_pdf
+from .bsdf import DIFFUSE
+from .camera import camera_tuple
+from .geometry import SEGMENT_END
 
-__all__ = ["HEURISTICS", "slot_count"]
+__all__ = ["BLOCK", "HEURISTICS", "scratch_size", "slot_count"]
 
 #: Weighting heuristics: "none" returns the unweighted C*_{s,t} (for single strategies).
 HEURISTICS = ("balance", "power", "none")
+
+#: Paths connected together: the rows of one block of them stay in the core's caches.
+BLOCK = 256
+_ROW = BLOCK + 8  # one row's length: rows 2112 bytes apart, never a multiple of 4 KiB
+
+_INV_PI = 1.0 / math.pi
+
+# the fields of a vertex, one row each (_vertex_rows): position, normal, α f_s (for an
+# emitter y0, α L_e⁽¹⁾; zero where no connection can be made), the side of the surface
+# its predecessor lies on (+1, -1; 0 where no connection can be made), pf, rt = pr / pf,
+# whether it scatters specularly, the density of its predecessor from it as an area
+# density, and for eye vertices on a light α L_e towards the predecessor and the light's
+# area density (0 elsewhere)
+_PX, _NX, _FX, _SIDE, _PF, _RT, _DL, _PB, _LX, _PL = 0, 3, 6, 9, 10, 11, 12, 13, 14, 17
+_F = 18
+# the fields zeroed for a vertex past its subpath's end, which makes it connect nowhere and
+# keeps its sums finite (with pf = 1); its position and normal are read but never used
+_DEAD = (_FX, _FX + 1, _FX + 2, _SIDE, _RT, _DL, _PB, _LX, _LX + 1, _LX + 2, _PL)
+_V = _F * _ROW  # one vertex's rows
+
+# the work rows: a strategy's results (contribution, shadow segment, what to do, pixel),
+# the path's own-pixel sum of the s = 0 contributions, and the invalid count
+_OC, _OO, _OD, _OFLAG, _OPIX, _SUM, _BAD = 0, 3, 6, 9, 10, 11, 14
+_WORK = 15
+_SKIP, _RAY, _INVALID = 0.0, 1.0, 2.0  # a strategy's flag per path
 
 
 def slot_count(kmax: int) -> int:
@@ -72,205 +118,466 @@ def slot_count(kmax: int) -> int:
     return kmax * (kmax + 3) // 2
 
 
+def scratch_size(kmax: int) -> int:
+    """Length of the float64 scratch :func:`connect` needs for ``kmax``: the rows of a
+    block's eye and light vertices, of its E and L sums and of its work."""
+    return _ROW * (_F * (2 * kmax + 1) + (kmax + 1) * (2 * kmax + 1) + _WORK)
+
+
 @jit
 def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, splat_to, o32,
-            d32, t32, pending, invalid):
+            d32, t32, pending, invalid, scratch):
     """Evaluate every enabled strategy of paths ``lo .. hi``.
 
     A contribution whose visibility is known (s = 0) is added to ``own[i]``, the path's
     sum for its own pixel. Every other one waits for its shadow ray (spheres are tested
     here, triangles later by Embree): the rays are packed as float32 for Embree, from row
-    0 of ``o32, d32, t32``, path by path, and within a path by length k = s + t - 1, then
-    by s; ``pending = (row, splat_index, c)`` says for each what it decides (see
-    :func:`resolve`). A light-tracing contribution of (s, 1) is written to ``splat[i, s -
-    1]`` and its pixel to ``splat_to[i, s - 1]`` (-1 for none) straight away, for
-    :func:`resolve` to take back if blocked. Returns the number of shadow rays;
+    0 of ``o32, d32, t32``, block by block (see the module docstring), within a block by
+    length k = s + t - 1, then by s, then by path; ``pending = (row, splat_index, c)``
+    says for each what it decides (see :func:`resolve`). A light-tracing contribution of
+    (s, 1) is written to ``splat[i, s - 1]`` and its pixel to ``splat_to[i, s - 1]`` (-1
+    for none) straight away, for :func:`resolve` to take back if blocked. ``scratch`` is
+    float64 storage of :func:`scratch_size` (``kmax``). Returns the number of shadow rays;
     ``invalid[i]`` counts NaN or infinite contributions, which are dropped.
     """
     cam = camera_tuple(cam_array)
-    cpos = camera_position(cam)
-    epos, enrm, eprim, ebeta, epf, epr, ert, edl, ewp, ecp, ecnt = E
-    lpos, lnrm, lprim, lbeta, lpf, lpr, lrt, ldl, lwp, lcp, lcnt = L
-    tri_mat, sph_mat = G.tri_mat, G.sph_mat
-    mat_type, mat_rgb = G.mat_type, G.mat_rgb
-    prim_light, light_pmf, light_area, light_le = (G.prim_light, G.light_pmf, G.light_area,
-                                                   G.light_le)
-    sc, sr = G.sph_c, G.sph_r
-    n_tri, eps = G.n_tri, G.eps
-    p_row, p_splat, p_c = pending
-    ns = 0  # shadow rays packed
-    for i in range(lo, hi):
-        nE = ecnt[i]
-        nL = lcnt[i]
-        bad = 0
-        sum_r = 0.0
-        sum_g = 0.0
-        sum_b = 0.0
-        for j in range(kmax):
-            splat_to[i, j] = -1
+    nL_max = kmax  # light vertices y0 .. y_{kmax-1}
+    nE_max = kmax + 1  # eye vertices z0 .. z_kmax
+    VL = scratch[:nL_max * _V]
+    VE = scratch[nL_max * _V:(nL_max + nE_max) * _V]
+    at = (nL_max + nE_max) * _V
+    TL = scratch[at:at + (kmax + 1) * nL_max * _ROW]
+    at += (kmax + 1) * nL_max * _ROW
+    TE = scratch[at:at + (kmax + 1) * nE_max * _ROW]
+    at += (kmax + 1) * nE_max * _ROW
+    work = scratch[at:at + _WORK * _ROW]
+    mis = heuristic != 2
+    power = heuristic == 1
+    ns = 0
+    for b0 in range(lo, hi, BLOCK):
+        n = min(hi, b0 + BLOCK) - b0
+        _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL)
+        for r in range(_SUM * _ROW, (_BAD + 1) * _ROW):
+            work[r] = 0.0
+        for i in range(b0, b0 + n):
+            for j in range(kmax):
+                splat_to[i, j] = -1
+        if mis:
+            _mis_sums(kmax, enabled, power, VE, VL, TE, TL, n)
         for k in range(1, kmax + 1):
             for s in range(k + 1):
                 t = k + 1 - s
-                if not enabled[s, t] or s > nL or t > nE:
+                if not enabled[s, t]:
                     continue
-                pt_pr = 0.0
-                ptm_pr = 0.0
-                qs_pr = 0.0
-                qsm_pr = 0.0
-                o = cpos
-                q = cpos
-                pix = -1
-                shadow = False
                 if s == 0:
-                    # ---- the eye subpath hit a light: C*_{0,t} = α^E_t L_e
-                    prim = eprim[i, t - 1]
-                    li = prim_light[prim]
-                    if li < 0:
-                        continue
-                    nz = (enrm[i, t - 1, 0], enrm[i, t - 1, 1], enrm[i, t - 1, 2])
-                    w_zm = (ewp[i, t - 1, 0], ewp[i, t - 1, 1], ewp[i, t - 1, 2])
-                    if dot(nz, w_zm) <= 0.0:
-                        continue  # the back of a one-sided emitter
-                    c = (ebeta[i, t - 1, 0] * light_le[li, 0], ebeta[i, t - 1, 1] * light_le[li, 1],
-                         ebeta[i, t - 1, 2] * light_le[li, 2])
-                    pt_pr = light_pmf[li] / light_area[li]
-                    if t >= 3:
-                        ptm_pr = emission_pdf(nz, w_zm) * ecp[i, t - 1]
-                else:
-                    y = (lpos[i, s - 1, 0], lpos[i, s - 1, 1], lpos[i, s - 1, 2])
-                    ny = (lnrm[i, s - 1, 0], lnrm[i, s - 1, 1], lnrm[i, s - 1, 2])
-                    py = lprim[i, s - 1]
-                    m = tri_mat[py] if py < n_tri else sph_mat[py - n_tri]
-                    mt_y = mat_type[m]
-                    rgb_y = (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2])
-                    beta_y = (lbeta[i, s - 1, 0], lbeta[i, s - 1, 1], lbeta[i, s - 1, 2])
-                    # towards y_{s-2} (unused for s = 1), and its area conversion
-                    w_ym = (lwp[i, s - 1, 0], lwp[i, s - 1, 1], lwp[i, s - 1, 2])
-                    cp_y = lcp[i, s - 1]
-                    if t == 1:
-                        # ---- light tracing: connect y_{s-1} to the pinhole and splat
-                        pix, wc, dist, cos_c = camera_project(cam, y)
-                        if pix < 0:
-                            continue
-                        w = scale(wc, -1.0)  # from y towards the camera
-                        if s == 1:
-                            f = emission_directional(ny, w)
-                            fl = (f, f, f)
-                        else:
-                            fl = bsdf_eval(mt_y, rgb_y, ny, w_ym, w)
-                        cos_y = abs(dot(ny, wc))
-                        # G W_e = cos_y cos_c / d² / (A cos_c⁴) = p(ω) cos_y / d²: the
-                        # camera's density for y as an area density, which MIS needs too
-                        qs_pr = camera_pdf_dir(cam, cos_c) * cos_y / (dist * dist)
-                        c = scale(mul(beta_y, fl), qs_pr)
-                        if c[0] == 0.0 and c[1] == 0.0 and c[2] == 0.0:
-                            continue
-                        if s >= 2:
-                            qsm_pr = bsdf_pdf(mt_y, ny, w, w_ym) * cp_y
-                        o = offset_origin(eps, y, ny, w)
-                        q = cpos
-                    else:
-                        # ---- connect y_{s-1} and z_{t-1}
-                        z = (epos[i, t - 1, 0], epos[i, t - 1, 1], epos[i, t - 1, 2])
-                        nz = (enrm[i, t - 1, 0], enrm[i, t - 1, 1], enrm[i, t - 1, 2])
-                        pz = eprim[i, t - 1]
-                        mz = tri_mat[pz] if pz < n_tri else sph_mat[pz - n_tri]
-                        mt_z = mat_type[mz]
-                        rgb_z = (mat_rgb[mz, 0], mat_rgb[mz, 1], mat_rgb[mz, 2])
-                        w_zm = (ewp[i, t - 1, 0], ewp[i, t - 1, 1], ewp[i, t - 1, 2])
-                        yz = sub(z, y)
-                        inv_d = 1.0 / length(yz)
-                        w = scale(yz, inv_d)  # from y towards z
-                        wn = scale(w, -1.0)
-                        if s == 1:
-                            f = emission_directional(ny, w)
-                            fl = (f, f, f)
-                        else:
-                            fl = bsdf_eval(mt_y, rgb_y, ny, w_ym, w)
-                        fe = bsdf_eval(mt_z, rgb_z, nz, w_zm, wn)
-                        cos_y = abs(dot(ny, w))
-                        cos_z = abs(dot(nz, w))
-                        inv_d2 = inv_d * inv_d  # as the walks convert densities
-                        beta_z = (ebeta[i, t - 1, 0], ebeta[i, t - 1, 1], ebeta[i, t - 1, 2])
-                        c = scale(mul(mul(beta_y, fl), mul(fe, beta_z)), cos_y * cos_z * inv_d2)
-                        if c[0] == 0.0 and c[1] == 0.0 and c[2] == 0.0:
-                            continue
-                        if s == 1:
-                            pt_pr = emission_pdf(ny, w) * cos_z * inv_d2
-                        else:
-                            pt_pr = bsdf_pdf(mt_y, ny, w_ym, w) * cos_z * inv_d2
-                            qsm_pr = bsdf_pdf(mt_y, ny, w, w_ym) * cp_y
-                        if t >= 3:
-                            ptm_pr = bsdf_pdf(mt_z, nz, wn, w_zm) * ecp[i, t - 1]
-                        qs_pr = bsdf_pdf(mt_z, nz, w_zm, wn) * cos_y * inv_d2
-                        o = offset_origin(eps, y, ny, w)
-                        q = offset_origin(eps, z, nz, wn)
-                    shadow = True
-
-                # ---- the MIS weight (module docstring; Veach 1997, eq. 10.9)
-                wgt = 1.0
-                if heuristic != 2:
-                    total = 0.0
-                    r = 1.0
-                    for j in range(t - 1, 0, -1):  # z_j to the light side: (s + t - j, j)
-                        if j == t - 1:
-                            r *= pt_pr / epf[i, j]
-                        elif j == t - 2:
-                            r *= ptm_pr / epf[i, j]
-                        else:
-                            r *= ert[i, j]
-                        if r == 0.0:
-                            break  # every further strategy needs this vertex reversed too
-                        d_here = False if j == t - 1 else edl[i, j]
-                        if not d_here and not edl[i, j - 1] and enabled[s + t - j, j]:
-                            total += r if heuristic == 0 else r * r
-                    r = 1.0
-                    for j in range(s - 1, -1, -1):  # y_j to the eye side: (j, s + t - j)
-                        if j == s - 1:
-                            r *= qs_pr / lpf[i, j]
-                        elif j == s - 2:
-                            r *= qsm_pr / lpf[i, j]
-                        else:
-                            r *= lrt[i, j]
-                        if r == 0.0:
-                            break
-                        d_here = False if j == s - 1 else ldl[i, j]
-                        d_prev = ldl[i, j - 1] if j > 0 else False
-                        if not d_here and not d_prev and enabled[j, s + t - j]:
-                            total += r if heuristic == 0 else r * r
-                    wgt = 1.0 / (1.0 + total)  # 0 when another strategy's density is inf
-                c = scale(c, wgt)
-                if not (abs(c[0]) < np.inf and abs(c[1]) < np.inf and abs(c[2]) < np.inf):
-                    bad += 1
+                    v = t - 1
+                    _hit_light(VE[v * _V:(v + 1) * _V],
+                               TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW],
+                               power, mis, n, work)
                     continue
-                if shadow:
-                    dr = sub(q, o)  # the whole segment: Embree needs no unit direction
-                    tmax = SEGMENT_END
-                    if spheres_block(sc, sr, o, dr, tmax):
-                        continue
-                    for a in range(3):
-                        o32[ns, a] = o[a]
-                        d32[ns, a] = dr[a]
-                    t32[ns] = tmax
-                    p_row[ns] = i
-                    if t == 1:
-                        p_splat[ns] = s - 1
-                        splat_to[i, s - 1] = pix
-                        for a in range(3):
-                            splat[i, s - 1, a] = c[a]
-                    else:
-                        p_splat[ns] = -1
-                        for a in range(3):
-                            p_c[ns, a] = c[a]
-                    ns += 1
+                a = s - 1
+                y = VL[a * _V:(a + 1) * _V]
+                tl = TL[(k * nL_max + a) * _ROW:(k * nL_max + a + 1) * _ROW]
+                if t == 1:
+                    _to_camera(y, tl, cam, power, mis, G.eps, n, work)
                 else:
-                    sum_r += c[0]
-                    sum_g += c[1]
-                    sum_b += c[2]
-        own[i, 0] = sum_r
-        own[i, 1] = sum_g
-        own[i, 2] = sum_b
-        invalid[i] = bad
+                    v = t - 1
+                    _join(y, VE[v * _V:(v + 1) * _V],
+                          TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW], tl, power,
+                          mis, G.eps, n, work)
+                for q in range(G.sph_r.shape[0]):
+                    _sphere_blocks(G.sph_c[q, 0], G.sph_c[q, 1], G.sph_c[q, 2], G.sph_r[q], n,
+                                   work)
+                ns = _pack(work, b0, n, s, t, ns, o32, d32, t32, pending, splat, splat_to)
+        for i in range(n):
+            own[b0 + i, 0] = work[(_SUM + 0) * _ROW + i]
+            own[b0 + i, 1] = work[(_SUM + 1) * _ROW + i]
+            own[b0 + i, 2] = work[(_SUM + 2) * _ROW + i]
+            invalid[b0 + i] = np.int32(work[_BAD * _ROW + i])
+    return ns
+
+
+@jit
+def _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL):
+    """Lay the vertices of paths ``b0 .. b0 + n`` out as rows (the module's fields);
+    vertices past a subpath's end get rows that connect nowhere."""
+    epos, enrm, eprim, ebeta, epf, _, ert, edl, ewp, ecp, ecnt = E
+    lpos, lnrm, lprim, lbeta, lpf, _, lrt, ldl, lwp, lcp, lcnt = L
+    tri_mat, sph_mat, n_tri = G.tri_mat, G.sph_mat, G.n_tri
+    mat_type, mat_rgb = G.mat_type, G.mat_rgb
+    prim_light, light_pmf, light_area, light_le = (G.prim_light, G.light_pmf, G.light_area,
+                                                   G.light_le)
+    for c in range(n):
+        i = b0 + c
+        for v in range(nE_max):
+            R = v * _V + c
+            if not (v < ecnt[i] and v < epos.shape[1]) or v == 0:
+                # the camera too: only its flag (not specular) is read
+                for f in _DEAD:
+                    VE[R + f * _ROW] = 0.0
+                VE[R + _PF * _ROW] = 1.0
+                continue
+            VE[R + _DL * _ROW] = 1.0 if edl[i, v] else 0.0
+            q = eprim[i, v]
+            m = tri_mat[q] if q < n_tri else sph_mat[q - n_tri]
+            side, fr, fg, fb, pb = _surface(
+                mat_type[m], (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2]),
+                (enrm[i, v, 0], enrm[i, v, 1], enrm[i, v, 2]),
+                (ebeta[i, v, 0], ebeta[i, v, 1], ebeta[i, v, 2]),
+                (ewp[i, v, 0], ewp[i, v, 1], ewp[i, v, 2]), ecp[i, v], False)
+            for a in range(3):
+                VE[R + (_PX + a) * _ROW] = epos[i, v, a]
+                VE[R + (_NX + a) * _ROW] = enrm[i, v, a]
+            VE[R + _FX * _ROW] = fr
+            VE[R + (_FX + 1) * _ROW] = fg
+            VE[R + (_FX + 2) * _ROW] = fb
+            VE[R + _SIDE * _ROW] = side
+            VE[R + _PF * _ROW] = epf[i, v]
+            VE[R + _RT * _ROW] = ert[i, v]
+            VE[R + _PB * _ROW] = pb
+            li = prim_light[eprim[i, v]]
+            cos_p = (enrm[i, v, 0] * ewp[i, v, 0] + enrm[i, v, 1] * ewp[i, v, 1]
+                     + enrm[i, v, 2] * ewp[i, v, 2])
+            if li >= 0 and cos_p > 0.0:  # on a light, seen from its front
+                for a in range(3):
+                    VE[R + (_LX + a) * _ROW] = ebeta[i, v, a] * light_le[li, a]
+                VE[R + _PL * _ROW] = light_pmf[li] / light_area[li]
+                # the emission density of the predecessor (cosine-weighted, as emitted)
+                VE[R + _PB * _ROW] = cos_p * _INV_PI * ecp[i, v]
+            else:
+                for a in range(3):
+                    VE[R + (_LX + a) * _ROW] = 0.0
+                VE[R + _PL * _ROW] = 0.0
+        for v in range(nL_max):
+            R = v * _V + c
+            if not (v < lcnt[i] and v < lpos.shape[1]):
+                for f in _DEAD:
+                    VL[R + f * _ROW] = 0.0
+                VL[R + _PF * _ROW] = 1.0
+                continue
+            VL[R + _DL * _ROW] = 1.0 if ldl[i, v] else 0.0
+            if v == 0:
+                # y0 emits from its front: L_e⁽¹⁾ = 1/π (lights.emission_directional)
+                side, pb = 1.0, 0.0
+                fr = lbeta[i, 0, 0] * _INV_PI
+                fg = lbeta[i, 0, 1] * _INV_PI
+                fb = lbeta[i, 0, 2] * _INV_PI
+            else:
+                q = lprim[i, v]
+                m = tri_mat[q] if q < n_tri else sph_mat[q - n_tri]
+                side, fr, fg, fb, pb = _surface(
+                    mat_type[m], (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2]),
+                    (lnrm[i, v, 0], lnrm[i, v, 1], lnrm[i, v, 2]),
+                    (lbeta[i, v, 0], lbeta[i, v, 1], lbeta[i, v, 2]),
+                    (lwp[i, v, 0], lwp[i, v, 1], lwp[i, v, 2]), lcp[i, v], True)
+            for a in range(3):
+                VL[R + (_PX + a) * _ROW] = lpos[i, v, a]
+                VL[R + (_NX + a) * _ROW] = lnrm[i, v, a]
+            VL[R + _FX * _ROW] = fr
+            VL[R + (_FX + 1) * _ROW] = fg
+            VL[R + (_FX + 2) * _ROW] = fb
+            VL[R + _SIDE * _ROW] = side
+            VL[R + _PF * _ROW] = lpf[i, v]
+            VL[R + _RT * _ROW] = lrt[i, v]
+            VL[R + _PB * _ROW] = pb
+
+
+@jit(inline="always")
+def _surface(mtype, rgb, n, beta, wp, cp, beta_first):
+    """A surface vertex's side, α f_s and density of its predecessor (Lambertian; zeros
+    for a specular vertex, which no connection can use). Scalars and tuples only: an
+    array argument would cost a reference count a call."""
+    if mtype != DIFFUSE:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    cos_p = n[0] * wp[0] + n[1] * wp[1] + n[2] * wp[2]
+    side = 1.0 if cos_p > 0.0 else (-1.0 if cos_p < 0.0 else 0.0)
+    f0 = rgb[0] * _INV_PI
+    f1 = rgb[1] * _INV_PI
+    f2 = rgb[2] * _INV_PI
+    # the products in the order the unweighted contribution multiplies them (α^L f, f α^E)
+    if beta_first:
+        fr, fg, fb = beta[0] * f0, beta[1] * f1, beta[2] * f2
+    else:
+        fr, fg, fb = f0 * beta[0], f1 * beta[1], f2 * beta[2]
+    return side, fr, fg, fb, abs(cos_p) * _INV_PI * cp
+
+
+@jit
+def _mis_sums(kmax, enabled, power, VE, VL, TE, TL, n):
+    """E_{k,v} into ``TE`` and L_{k,a} into ``TL``, row by row (the module docstring:
+    the walk of Veach's eq. 10.9 from the connection outwards, summed from the start)."""
+    nE_max = kmax + 1
+    nL_max = kmax
+    for k in range(1, kmax + 1):
+        # eye side: strategies (k - v, v + 1) connect at z_v, v = 1 .. k
+        for c in range(n):
+            TE[(k * nE_max) * _ROW + c] = 0.0
+        acc_a = np.zeros(_ROW)  # P_{v-1}
+        acc_b = np.zeros(_ROW)  # P_{v-2}
+        for v in range(1, min(k, kmax) + 1):
+            on1 = enabled[k + 1 - v, v]
+            on2 = v >= 2 and enabled[k + 2 - v, v - 1]
+            on_u = enabled[k + 1 - v, v]
+            _side_row(VE[v * _V:(v + 1) * _V], VE[(v - 1) * _V:v * _V],
+                      VE[max(v - 2, 0) * _V:(max(v - 2, 0) + 1) * _V], v >= 2, v >= 3, on1,
+                      on2, on_u, power, acc_a, acc_b,
+                      TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW], n)
+        # light side: strategies (a + 1, k - a) connect at y_a, a = 0 .. k - 1
+        acc_a = np.zeros(_ROW)
+        acc_b = np.zeros(_ROW)
+        for a in range(min(k, nL_max)):
+            on1 = enabled[a, k + 1 - a]
+            on2 = a >= 1 and enabled[a - 1, k + 2 - a]
+            on_u = enabled[a, k + 1 - a]
+            _side_row(VL[a * _V:(a + 1) * _V], VL[max(a - 1, 0) * _V:(max(a - 1, 0) + 1) * _V],
+                      VL[max(a - 2, 0) * _V:(max(a - 2, 0) + 1) * _V], a >= 1, a >= 2, on1,
+                      on2, on_u, power, acc_a, acc_b,
+                      TL[(k * nL_max + a) * _ROW:(k * nL_max + a + 1) * _ROW], n)
+
+
+@jit
+def _side_row(x, x1, x2, has1, has2, on1, on2, on_u, power, acc_a, acc_b, out, n):
+    """One side's sum for a connection at vertex ``x`` (its predecessors ``x1``, ``x2``
+    where ``has1``, ``has2``), then the Horner step of the sums past it (``acc_a``, the
+    sum up to the predecessor, becomes the sum up to ``x``; ``acc_b`` the one before)."""
+    for c in range(n):
+        dl1 = x1[_DL * _ROW + c] if has1 else 0.0
+        dl2 = x2[_DL * _ROW + c] if has2 else 0.0
+        # the junction term of the strategy connecting one vertex further out
+        one = 1.0 if on1 and dl1 == 0.0 else 0.0
+        inner = 0.0
+        if has1:
+            r2 = x[_PB * _ROW + c] / x1[_PF * _ROW + c]
+            if power:
+                r2 = r2 * r2
+            two = 1.0 if on2 and dl1 == 0.0 and dl2 == 0.0 else 0.0
+            # a zero ratio zeroes every term past it, even beside an infinite one
+            inner = 0.0 if r2 == 0.0 else r2 * (two + acc_b[c])
+        pf = x[_PF * _ROW + c]
+        if power:
+            pf = pf * pf
+        out[c] = (one + inner) / pf
+        # the sum past the junction, now up to x
+        rt = x[_RT * _ROW + c]
+        if power:
+            rt = rt * rt
+        on = 1.0 if on_u and x[_DL * _ROW + c] == 0.0 and dl1 == 0.0 else 0.0
+        acc_b[c] = acc_a[c]
+        acc_a[c] = 0.0 if rt == 0.0 else rt * (on + acc_a[c])
+
+
+@jit
+def _hit_light(z, te, power, mis, n, work):
+    """s = 0: the eye vertex ``z`` on a light adds α^E L_e, weighted, to its path's sum."""
+    for c in range(n):
+        pl = z[_PL * _ROW + c]
+        cr = z[(_LX + 0) * _ROW + c]
+        cg = z[(_LX + 1) * _ROW + c]
+        cb = z[(_LX + 2) * _ROW + c]
+        wgt = 1.0
+        if mis:
+            p = pl * pl if power else pl
+            wgt = 1.0 / (1.0 + p * te[c])  # 0 when another strategy's density is inf
+        cr *= wgt
+        cg *= wgt
+        cb *= wgt
+        finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
+        use = pl > 0.0
+        work[_BAD * _ROW + c] += 1.0 if use and not finite else 0.0
+        add = use and finite
+        work[(_SUM + 0) * _ROW + c] += cr if add else 0.0
+        work[(_SUM + 1) * _ROW + c] += cg if add else 0.0
+        work[(_SUM + 2) * _ROW + c] += cb if add else 0.0
+
+
+@jit
+def _join(y, z, te, tl, power, mis, eps, n, work):
+    """s >= 1, t >= 2: connect the light vertex ``y`` and the eye vertex ``z`` of every
+    path; the contribution, its shadow segment and flag go to the work rows."""
+    for c in range(n):
+        yx = y[(_PX + 0) * _ROW + c]
+        yy = y[(_PX + 1) * _ROW + c]
+        yz = y[(_PX + 2) * _ROW + c]
+        zx = z[(_PX + 0) * _ROW + c]
+        zy = z[(_PX + 1) * _ROW + c]
+        zz = z[(_PX + 2) * _ROW + c]
+        nyx = y[(_NX + 0) * _ROW + c]
+        nyy = y[(_NX + 1) * _ROW + c]
+        nyz = y[(_NX + 2) * _ROW + c]
+        nzx = z[(_NX + 0) * _ROW + c]
+        nzy = z[(_NX + 1) * _ROW + c]
+        nzz = z[(_NX + 2) * _ROW + c]
+        dx = zx - yx
+        dy = zy - yy
+        dz = zz - yz
+        inv_d = 1.0 / math.sqrt(dx * dx + dy * dy + dz * dz)
+        wx = dx * inv_d  # from y towards z
+        wy = dy * inv_d
+        wz = dz * inv_d
+        cy = nyx * wx + nyy * wy + nyz * wz
+        cz = nzx * wx + nzy * wy + nzz * wz
+        # both BSDFs see the connection from their predecessors' side
+        ok = cy * y[_SIDE * _ROW + c] > 0.0 and cz * z[_SIDE * _ROW + c] < 0.0
+        g = abs(cy) * abs(cz) * (inv_d * inv_d)
+        g = g if ok else 0.0
+        cr = y[(_FX + 0) * _ROW + c] * z[(_FX + 0) * _ROW + c] * g
+        cg = y[(_FX + 1) * _ROW + c] * z[(_FX + 1) * _ROW + c] * g
+        cb = y[(_FX + 2) * _ROW + c] * z[(_FX + 2) * _ROW + c] * g
+        some = cr != 0.0 or cg != 0.0 or cb != 0.0
+        wgt = 1.0
+        if mis:
+            p = g * _INV_PI  # both junction densities (module docstring)
+            if power:
+                p = p * p
+            wgt = 1.0 / (1.0 + p * (te[c] + tl[c]))
+        cr *= wgt
+        cg *= wgt
+        cb *= wgt
+        finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
+        ey = eps if cy > 0.0 else -eps
+        ez = eps if cz < 0.0 else -eps
+        ox = yx + ey * nyx
+        oy = yy + ey * nyy
+        oz = yz + ey * nyz
+        work[(_OC + 0) * _ROW + c] = cr
+        work[(_OC + 1) * _ROW + c] = cg
+        work[(_OC + 2) * _ROW + c] = cb
+        work[(_OO + 0) * _ROW + c] = ox
+        work[(_OO + 1) * _ROW + c] = oy
+        work[(_OO + 2) * _ROW + c] = oz
+        work[(_OD + 0) * _ROW + c] = zx + ez * nzx - ox
+        work[(_OD + 1) * _ROW + c] = zy + ez * nzy - oy
+        work[(_OD + 2) * _ROW + c] = zz + ez * nzz - oz
+        work[_OFLAG * _ROW + c] = (_RAY if finite else _INVALID) if some else _SKIP
+
+
+@jit
+def _to_camera(y, tl, cam, power, mis, eps, n, work):
+    """t = 1: connect the light vertex ``y`` of every path to the pinhole (its pixel to
+    the work rows too, -1 outside the film)."""
+    px, py, pz = cam[0], cam[1], cam[2]
+    fx_, fy_, fz_ = cam[3], cam[4], cam[5]
+    rx, ry, rz = cam[6], cam[7], cam[8]
+    ux, uy, uz = cam[9], cam[10], cam[11]
+    W, H, area, sx, sy = cam[12], cam[13], cam[14], cam[17], cam[18]
+    iw = int(W)
+    for c in range(n):
+        yx = y[(_PX + 0) * _ROW + c]
+        yy = y[(_PX + 1) * _ROW + c]
+        yz = y[(_PX + 2) * _ROW + c]
+        nyx = y[(_NX + 0) * _ROW + c]
+        nyy = y[(_NX + 1) * _ROW + c]
+        nyz = y[(_NX + 2) * _ROW + c]
+        # camera.camera_project, without branches
+        vx = yx - px
+        vy = yy - py
+        vz = yz - pz
+        dist = math.sqrt(vx * vx + vy * vy + vz * vz)
+        inv = 1.0 / dist
+        wx = vx * inv  # from the pinhole towards y
+        wy = vy * inv
+        wz = vz * inv
+        cos_c = wx * fx_ + wy * fy_ + wz * fz_
+        ic = 1.0 / cos_c
+        fx = 0.5 * W + (wx * rx + wy * ry + wz * rz) * ic * sx
+        fy = 0.5 * H - (wx * ux + wy * uy + wz * uz) * ic * sy
+        seen = cos_c > 0.0 and fx >= 0.0 and fx < W and fy >= 0.0 and fy < H
+        ix = min(int(fx) if seen else 0, iw - 1)
+        iy = min(int(fy) if seen else 0, int(H) - 1)
+        pix = iy * iw + ix
+        # towards the camera, y's BSDF (or L_e⁽¹⁾) is seen from its predecessor's side
+        cy = -(nyx * wx + nyy * wy + nyz * wz)
+        ok = seen and cy * y[_SIDE * _ROW + c] > 0.0
+        # G W_e = p(ω) cos_y / d², the camera's density for y as an area density
+        cos_y = abs(nyx * wx + nyy * wy + nyz * wz)
+        qs = 1.0 / (area * cos_c * cos_c * cos_c) * cos_y / (dist * dist)
+        qs = qs if ok else 0.0
+        cr = y[(_FX + 0) * _ROW + c] * qs
+        cg = y[(_FX + 1) * _ROW + c] * qs
+        cb = y[(_FX + 2) * _ROW + c] * qs
+        some = seen and (cr != 0.0 or cg != 0.0 or cb != 0.0)
+        wgt = 1.0
+        if mis:
+            p = qs * qs if power else qs
+            wgt = 1.0 / (1.0 + p * tl[c])
+        cr *= wgt
+        cg *= wgt
+        cb *= wgt
+        finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
+        ey = eps if cy > 0.0 else -eps
+        ox = yx + ey * nyx
+        oy = yy + ey * nyy
+        oz = yz + ey * nyz
+        work[(_OC + 0) * _ROW + c] = cr
+        work[(_OC + 1) * _ROW + c] = cg
+        work[(_OC + 2) * _ROW + c] = cb
+        work[(_OO + 0) * _ROW + c] = ox
+        work[(_OO + 1) * _ROW + c] = oy
+        work[(_OO + 2) * _ROW + c] = oz
+        work[(_OD + 0) * _ROW + c] = px - ox
+        work[(_OD + 1) * _ROW + c] = py - oy
+        work[(_OD + 2) * _ROW + c] = pz - oz
+        work[_OFLAG * _ROW + c] = (_RAY if finite else _INVALID) if some else _SKIP
+        work[_OPIX * _ROW + c] = np.float64(pix if ok else -1)
+
+
+@jit
+def _sphere_blocks(cx, cy, cz, r, n, work):
+    """Drop the shadow rays of the work rows that the sphere (centre, radius) blocks
+    (:func:`~bdpt.geometry.ray_sphere` on the segment, without branches)."""
+    for c in range(n):
+        ox = work[(_OO + 0) * _ROW + c] - cx
+        oy = work[(_OO + 1) * _ROW + c] - cy
+        oz = work[(_OO + 2) * _ROW + c] - cz
+        dx = work[(_OD + 0) * _ROW + c]
+        dy = work[(_OD + 1) * _ROW + c]
+        dz = work[(_OD + 2) * _ROW + c]
+        a = dx * dx + dy * dy + dz * dz
+        b = ox * dx + oy * dy + oz * dz
+        cc = ox * ox + oy * oy + oz * oz - r * r
+        disc = b * b - a * cc
+        sq = math.sqrt(disc if disc > 0.0 else 0.0)
+        q = -(b + sq) if b > 0.0 else -(b - sq)
+        t0 = q / a
+        t1 = cc / q
+        near = t1 if t0 > t1 else t0
+        far = t0 if t0 > t1 else t1
+        t_hit = near if near > 0.0 else far
+        blocked = disc >= 0.0 and q != 0.0 and t_hit > 0.0 and t_hit < SEGMENT_END
+        f = work[_OFLAG * _ROW + c]
+        work[_OFLAG * _ROW + c] = _SKIP if blocked and f == _RAY else f
+
+
+@jit
+def _pack(work, b0, n, s, t, ns, o32, d32, t32, pending, splat, splat_to):
+    """Pack a strategy's shadow rays, path by path, from row ``ns`` (for :func:`resolve`);
+    returns the next row.
+
+    Without a branch on the flags, which follow the scene and would be mispredicted: every
+    path's ray is written at row ``ns``, which moves on only past a ray (the buffers are
+    sized for every strategy, s = 0 included, so the row after the last ray exists)."""
+    p_row, p_splat, p_c = pending
+    cap = o32.shape[0]
+    for c in range(n):
+        f = work[_OFLAG * _ROW + c]
+        ray = f == _RAY
+        work[_BAD * _ROW + c] += 1.0 if f == _INVALID else 0.0
+        i = b0 + c
+        if ns < cap:
+            for a in range(3):
+                o32[ns, a] = work[(_OO + a) * _ROW + c]
+                d32[ns, a] = work[(_OD + a) * _ROW + c]
+            t32[ns] = SEGMENT_END
+            p_row[ns] = i
+            p_splat[ns] = s - 1 if t == 1 else -1
+            for a in range(3):  # a splat's too, though resolve takes it from the film
+                p_c[ns, a] = work[(_OC + a) * _ROW + c]
+        if t == 1:
+            # a splat waits in the film arrays unless no ray was cast for it
+            splat_to[i, s - 1] = np.int32(work[_OPIX * _ROW + c]) if ray else -1
+            for a in range(3):
+                splat[i, s - 1, a] = work[(_OC + a) * _ROW + c]
+        ns += 1 if ray else 0
     return ns
 
 

@@ -27,7 +27,7 @@ from lowdisc._validate import check_output_size
 
 from ._jit import bind
 from .camera import Camera
-from .connect import HEURISTICS, accumulate, connect, resolve, slot_count
+from .connect import HEURISTICS, accumulate, connect, resolve, scratch_size, slot_count
 from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, chunk_workers, default_threads, run_chunks
@@ -46,9 +46,11 @@ _BATCH_BYTES = 64 << 20
 _MIN_BATCH = 8 * _CHUNK
 _MAX_BATCH = 1 << 15
 
-#: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`)
-#: and the tracer's buffers for them (``_Tracer._chunk_buffers``).
-_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "rays"])
+#: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`),
+#: the tracer's buffers for them (``_Tracer._chunk_buffers``) and the connections' scratch
+#: (:func:`bdpt.connect.scratch_size`).
+_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "rays",
+                               "scratch"])
 
 
 @dataclasses.dataclass
@@ -143,9 +145,9 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, thre
     n = min(batch, width * height * spp)
     c = min(chunk, n)
     # a chunk in flight holds an eye subpath of kmax + 1 vertices, a light subpath of kmax
-    # and the buffers for its rays
-    chunk_bytes = (chunk_workers(n, threads, c) * c
-                   * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)))
+    # and the buffers for its rays, and its thread the connections' scratch
+    chunk_bytes = chunk_workers(n, threads, c) * (
+        c * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)) + 8 * scratch_size(kmax))
     check_output_size(n * _batch_bytes(kmax) + chunk_bytes, itemsize=1,
                       what="path storage (bytes)",
                       hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
@@ -445,7 +447,8 @@ class _Tracer:
         """Storage for tracing ``n`` samples at once: their subpaths and buffers."""
         E, ER = allocate(n, self.max_eye)
         L, LR = allocate(n, max(self.max_light, 1))
-        return _Store(E, ER, L, LR, **self._chunk_buffers(n, self.slots))
+        return _Store(E, ER, L, LR, **self._chunk_buffers(n, self.slots),
+                      scratch=np.zeros(scratch_size(self.kmax)))
 
     def trace(self, ids, P, next_ids=None, before=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns
@@ -546,7 +549,7 @@ class _Tracer:
         o32, d32, t32 = store.shadow  # up to one shadow ray a slot
         m = self._bound(connect, self.G, self.cam.array, self.kmax, self.enabled,
                         self.heuristic, store.E, store.L, 0, n, own, splat, splat_to, o32,
-                        d32, t32, store.pending, bad)
+                        d32, t32, store.pending, bad, store.scratch)
         if m:
             occluded = self.geo.trace_occluded(o32[:m], d32[:m], t32[:m])
             self._bound(resolve, occluded, store.pending, m, own, splat_to)

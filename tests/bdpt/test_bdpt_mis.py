@@ -26,7 +26,7 @@ from bdpt_testing import specular_box
 import bdpt
 import lowdisc
 from bdpt.camera import Camera
-from bdpt.connect import connect, resolve, slot_count
+from bdpt.connect import connect, resolve, scratch_size, slot_count
 from bdpt.geometry import Geometry
 from bdpt.subpaths import allocate
 
@@ -90,7 +90,7 @@ def _cut_contributions(geo, cam, on, E1, L1, heuristic):
     chunk = tracer._chunk_buffers(n, slot_count(KMAX))
     pending = chunk["pending"]
     m = connect(geo.arrays, cam.array, KMAX, on, heuristic, E1, L1, 0, n, own, splat,
-                splat_to, *chunk["shadow"], pending, bad)
+                splat_to, *chunk["shadow"], pending, bad, np.zeros(scratch_size(KMAX)))
     resolve(np.full(m, -1, np.int32), pending, m, own, splat_to)
     assert bad.sum() == 0
     # the last cut is s = k, t = 1: light tracing, splatted

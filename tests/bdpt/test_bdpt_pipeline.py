@@ -13,7 +13,7 @@ import bdpt
 import lowdisc
 from bdpt._jit import bind
 from bdpt.camera import Camera
-from bdpt.connect import connect, resolve, slot_count
+from bdpt.connect import BLOCK, connect, resolve, scratch_size, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import start, step
 
@@ -92,10 +92,11 @@ def test_trace_hits_answers_as_embreex_without_distances():
     assert (prim >= 0).mean() > 0.5
 
 
-def test_connect_packs_shadow_rays_path_by_path_and_resolve_matches_numpy():
-    """Shadow rays are packed path by path, each with what it decides; a chunk packs
-    exactly its paths' part of the whole batch's list; and applying Embree's answers is
-    NumPy's unbuffered add and masked assignment (in packing order)."""
+def test_connect_packs_shadow_rays_by_block_and_strategy_and_resolve_matches_numpy():
+    """Shadow rays are packed block by block of paths, within a block strategy by strategy
+    and path by path, each with what it decides; each path's rays come in the same order
+    however the paths are cut into chunks; and applying Embree's answers is NumPy's
+    unbuffered add and masked assignment (in packing order)."""
     n = 600
     tr = _tracer("glass_sphere", n)
     kmax, S = tr.kmax, slot_count(tr.kmax)
@@ -106,7 +107,8 @@ def test_connect_packs_shadow_rays_path_by_path_and_resolve_matches_numpy():
         chunk = tr._chunk_buffers(hi - lo, S)  # the tracer's own buffers for the range
         rays, pending = chunk["shadow"], chunk["pending"]
         m = connect(tr.G, tr.cam.array, kmax, tr.enabled, 0, E, L, lo, hi, own, splat,
-                    splat_to, *rays, pending, np.zeros(n, np.int32))
+                    splat_to, *rays, pending, np.zeros(n, np.int32),
+                    np.zeros(scratch_size(kmax)))
         return [a[:m] for a in rays + pending]
 
     def film_arrays():
@@ -116,15 +118,25 @@ def test_connect_packs_shadow_rays_path_by_path_and_resolve_matches_numpy():
     whole = run(0, n, whole_out)
     m = whole[0].shape[0]
     row, splat_index, c = whole[3:]
-    assert m > n and np.all(np.diff(row) >= 0)  # several shadow rays a path, in path order
+    assert m > n  # several shadow rays a path
+    block = row // BLOCK
+    assert np.all(np.diff(block) >= 0) and block[-1] == (n - 1) // BLOCK
+    strategies = int(tr.enabled[1:].sum())  # those with s >= 1 cast shadow rays
+    for b in range(block[-1] + 1):
+        # a run of rising rows (paths) a strategy: at most one run each
+        runs = 1 + np.count_nonzero(np.diff(row[block == b]) <= 0)
+        assert strategies // 2 < runs <= strategies, (b, runs, strategies)
     splats = splat_index >= 0
     assert 0 < splats.sum() < m and np.all(splat_index < kmax)
     # a splat's ray is marked where its contribution waits in the film arrays
     assert np.all(whole_out[2][row[splats], splat_index[splats]] >= 0)
     assert whole_out[2].max() < 32 * 32 and (whole_out[2] >= 0).sum() == splats.sum()
     parts = [run(lo, hi, parts_out) for lo, hi in ((0, 250), (250, 251), (251, n))]
+    # the same rays, each path's in the same order: a stable sort by path makes them equal
+    cut = [np.concatenate([p[k] for p in parts]) for k in range(6)]
+    by_path, cut_by_path = np.argsort(row, kind="stable"), np.argsort(cut[3], kind="stable")
     for k in range(6):
-        np.testing.assert_array_equal(np.concatenate([p[k] for p in parts]), whole[k])
+        np.testing.assert_array_equal(cut[k][cut_by_path], whole[k][by_path])
     for a, b in zip(parts_out, whole_out, strict=True):
         np.testing.assert_array_equal(a, b)
 
@@ -187,8 +199,8 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     batch, stores = list(leaves(tr.results)), list(leaves(tr.stores))
     assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
     assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(kmax)
-    assert sum(a.nbytes for a in stores) == 2 * chunk * render_module._chunk_sample_bytes(
-        tr.max_eye, tr.max_light, tr.slots)
+    assert sum(a.nbytes for a in stores) == 2 * (chunk * render_module._chunk_sample_bytes(
+        tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax))
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
     # every array the tracer holds is counted (none missed in the lists above)
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
