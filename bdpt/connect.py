@@ -555,28 +555,41 @@ def _pack(work, b0, n, s, t, ns, o32, d32, t32, pending, splat, splat_to):
 
     Without a branch on the flags, which follow the scene and would be mispredicted: every
     path's ray is written at row ``ns``, which moves on only past a ray (the buffers are
-    sized for every strategy, s = 0 included, so the row after the last ray exists)."""
+    sized for every strategy, s = 0 included, so the row after the last ray exists). The
+    (rows, 3) buffers are written through flat views, indexed without their strides."""
     p_row, p_splat, p_c = pending
-    cap = o32.shape[0]
+    o = o32.reshape(-1)
+    d = d32.reshape(-1)
+    pc = p_c.reshape(-1)
+    cap = t32.shape[0]
+    sp = s - 1 if t == 1 else -1
     for c in range(n):
         f = work[_OFLAG * _ROW + c]
         ray = f == _RAY
         work[_BAD * _ROW + c] += 1.0 if f == _INVALID else 0.0
-        i = b0 + c
+        cr = work[_OC * _ROW + c]
+        cg = work[(_OC + 1) * _ROW + c]
+        cb = work[(_OC + 2) * _ROW + c]
         if ns < cap:
-            for a in range(3):
-                o32[ns, a] = work[(_OO + a) * _ROW + c]
-                d32[ns, a] = work[(_OD + a) * _ROW + c]
+            e = 3 * ns
+            o[e] = work[_OO * _ROW + c]
+            o[e + 1] = work[(_OO + 1) * _ROW + c]
+            o[e + 2] = work[(_OO + 2) * _ROW + c]
+            d[e] = work[_OD * _ROW + c]
+            d[e + 1] = work[(_OD + 1) * _ROW + c]
+            d[e + 2] = work[(_OD + 2) * _ROW + c]
             t32[ns] = SEGMENT_END
-            p_row[ns] = i
-            p_splat[ns] = s - 1 if t == 1 else -1
-            for a in range(3):  # a splat's too, though resolve takes it from the film
-                p_c[ns, a] = work[(_OC + a) * _ROW + c]
+            p_row[ns] = b0 + c
+            p_splat[ns] = sp
+            pc[e] = cr  # a splat's too, though resolve takes it from the film
+            pc[e + 1] = cg
+            pc[e + 2] = cb
         if t == 1:
             # a splat waits in the film arrays unless no ray was cast for it
-            splat_to[i, s - 1] = np.int32(work[_OPIX * _ROW + c]) if ray else -1
-            for a in range(3):
-                splat[i, s - 1, a] = work[(_OC + a) * _ROW + c]
+            splat_to[b0 + c, sp] = np.int32(work[_OPIX * _ROW + c]) if ray else -1
+            splat[b0 + c, sp, 0] = cr
+            splat[b0 + c, sp, 1] = cg
+            splat[b0 + c, sp, 2] = cb
         ns += 1 if ray else 0
     return ns
 
