@@ -52,11 +52,12 @@ the same), and likewise at y_{s-1}. The other two are the connection's own: both
 G / π for a connection of two surface vertices (|cos θ_y| / π |cos θ_z| / d², either
 way), the light's area density for s = 0 and the camera's for t = 1. So the weight of
 (s, t) is 1 / (1 + P^β (E_{k, t-1} + L_{k, s-1})) with P that connection density, where
-E_{k,v} sums the eye-side ratios past the connection factor for strategies of length k
-connecting at z_v, and L_{k,a} the light-side ones at y_a. Both depend on the subpaths
-alone; each is a Horner sum outwards from the subpath's start, P_u = rt_u^β (c_u +
-P_{u-1}) with c_u whether the strategy it stands for counts (the recursive form of van
-Antwerpen 2011 and Georgiev 2012), finished with the junction's two terms.
+E_{k,v} is the eye-side sum divided by P^β for strategies of length k connecting at z_v,
+and L_{k,a} the light-side one at y_a (a side without vertices adds nothing). Both
+depend on the subpaths alone; each is a Horner sum outwards from the subpath's start,
+S_u = rt_u^β (c_u + S_{u-1}) with c_u whether the strategy it stands for counts (the
+recursive form of van Antwerpen 2011 and Georgiev 2012), finished with the junction's
+two terms. The sums differ from the walk's only in rounding.
 
 Vectorised evaluation
 ---------------------
@@ -64,11 +65,11 @@ A chunk is connected in blocks of :data:`BLOCK` paths. The vertices of a block a
 laid out field by field, one row of :data:`BLOCK` paths each, with what the connections
 need of them (position, normal, α f_s, which side they connect from, densities); then
 E and L are computed row by row, and every strategy is one loop over the block's paths
-with no branch in it, which the compiler turns into SIMD instructions. The rows are
-addressed at offsets fixed at compile time, which is what lets it prove that the loops'
-stores do not overlap their loads. Each strategy's shadow rays are then packed in path
-order, so for each path its contributions still reach its pixel in the order of (k, s),
-as they did path by path.
+with no branch on the data in it, which the compiler turns into SIMD instructions. The
+rows are addressed at offsets fixed at compile time, which is what lets it prove that
+the loops' stores do not overlap their loads. Each strategy's shadow rays are then packed
+in path order, so each path's contributions reach its pixel in the order of (k, s),
+however the paths are cut into chunks and blocks.
 """
 
 from __future__ import annotations

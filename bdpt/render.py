@@ -380,8 +380,9 @@ class _Tracer:
     Embree call per depth for its eye and light rays), then connected (one occlusion call)
     and resolved into what each sample adds to the film, all on one thread, and no thread
     waits for the other between depths. The subpaths, shadow rays (with what each
-    decides) and ray buffers a chunk needs are a chunk's worth of storage taken from a
-    pool, one set per thread: they stay in that core's caches, and do not grow with the
+    decides), ray buffers and the connections' scratch a chunk needs are a chunk's worth
+    of storage taken from a pool, one set per thread: they stay in that core's caches, and
+    do not grow with the
     batch, which holds only each sample's sum for its own pixel and its splats (and the
     sampler's coordinates). Every ray buffer is written in float32 by the kernels
     themselves. The calling thread also computes the sampler's coordinates of the next
