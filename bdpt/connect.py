@@ -108,9 +108,10 @@ _DEAD = (_FX, _FX + 1, _FX + 2, _SIDE, _RT, _DL, _PB, _LX, _LX + 1, _LX + 2, _PL
 _V = _F * _ROW  # one vertex's rows
 
 # the work rows: a strategy's results (contribution, shadow segment, what to do, pixel),
-# the path's own-pixel sum of the s = 0 contributions, and the invalid count
-_OC, _OO, _OD, _OFLAG, _OPIX, _SUM, _BAD = 0, 3, 6, 9, 10, 11, 14
-_WORK = 15
+# the path's own-pixel sum of the s = 0 contributions, the invalid count, and the two
+# Horner sums of _mis_sums
+_OC, _OO, _OD, _OFLAG, _OPIX, _SUM, _BAD, _ACC = 0, 3, 6, 9, 10, 11, 14, 15
+_WORK = 17
 _SKIP, _RAY, _INVALID = 0.0, 1.0, 2.0  # a strategy's flag per path
 
 
@@ -154,21 +155,24 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     work = scratch[at:at + _WORK * _ROW]
     mis = heuristic != 2
     power = heuristic == 1
+    # the vertices the subpaths have room for (fewer when strategies are switched off)
+    nE = min(nE_max, E.pos.shape[1])
+    nL = min(nL_max, L.pos.shape[1])
     ns = 0
     for b0 in range(lo, hi, BLOCK):
         n = min(hi, b0 + BLOCK) - b0
-        _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL)
+        _vertex_rows(G, E, L, b0, n, nE, nL, VE, VL)
         for r in range(_SUM * _ROW, (_BAD + 1) * _ROW):
             work[r] = 0.0
         for i in range(b0, b0 + n):
             for j in range(kmax):
                 splat_to[i, j] = -1
         if mis:
-            _mis_sums(kmax, enabled, power, VE, VL, TE, TL, n)
+            _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work)
         for k in range(1, kmax + 1):
             for s in range(k + 1):
                 t = k + 1 - s
-                if not enabled[s, t]:
+                if not enabled[s, t] or s > nL or t > nE:
                     continue
                 if s == 0:
                     v = t - 1
@@ -199,9 +203,10 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
 
 
 @jit
-def _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL):
-    """Lay the vertices of paths ``b0 .. b0 + n`` out as rows (the module's fields);
-    vertices past a subpath's end get rows that connect nowhere."""
+def _vertex_rows(G, E, L, b0, n, nE, nL, VE, VL):
+    """Lay the first ``nE`` eye and ``nL`` light vertices of paths ``b0 .. b0 + n`` out
+    as rows (the module's fields); vertices past a subpath's end get rows that connect
+    nowhere."""
     epos, enrm, eprim, ebeta, epf, _, ert, edl, ewp, ecp, ecnt = E
     lpos, lnrm, lprim, lbeta, lpf, _, lrt, ldl, lwp, lcp, lcnt = L
     tri_mat, sph_mat, n_tri = G.tri_mat, G.sph_mat, G.n_tri
@@ -210,9 +215,9 @@ def _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL):
                                                    G.light_le)
     for c in range(n):
         i = b0 + c
-        for v in range(nE_max):
+        for v in range(nE):
             R = v * _V + c
-            if not (v < ecnt[i] and v < epos.shape[1]) or v == 0:
+            if v >= ecnt[i] or v == 0:
                 # the camera too: only its flag (not specular) is read
                 for f in _DEAD:
                     VE[R + f * _ROW] = 0.0
@@ -249,9 +254,9 @@ def _vertex_rows(G, E, L, b0, n, nE_max, nL_max, VE, VL):
                 for a in range(3):
                     VE[R + (_LX + a) * _ROW] = 0.0
                 VE[R + _PL * _ROW] = 0.0
-        for v in range(nL_max):
+        for v in range(nL):
             R = v * _V + c
-            if not (v < lcnt[i] and v < lpos.shape[1]):
+            if v >= lcnt[i]:
                 for f in _DEAD:
                     VL[R + f * _ROW] = 0.0
                 VL[R + _PF * _ROW] = 1.0
@@ -304,18 +309,20 @@ def _surface(mtype, rgb, n, beta, wp, cp, beta_first):
 
 
 @jit
-def _mis_sums(kmax, enabled, power, VE, VL, TE, TL, n):
-    """E_{k,v} into ``TE`` and L_{k,a} into ``TL``, row by row (the module docstring:
-    the walk of Veach's eq. 10.9 from the connection outwards, summed from the start)."""
+def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
+    """E_{k,v} into ``TE`` and L_{k,a} into ``TL``, row by row, for the first ``nE``
+    eye and ``nL`` light vertices (the module docstring: the walk of Veach's eq. 10.9 from
+    the connection outwards, summed from the start); two work rows hold the sums."""
     nE_max = kmax + 1
     nL_max = kmax
+    acc_a = work[_ACC * _ROW:(_ACC + 1) * _ROW]  # S_{v-1}
+    acc_b = work[(_ACC + 1) * _ROW:(_ACC + 2) * _ROW]  # S_{v-2}
     for k in range(1, kmax + 1):
         # eye side: strategies (k - v, v + 1) connect at z_v, v = 1 .. k
         for c in range(n):
-            TE[(k * nE_max) * _ROW + c] = 0.0
-        acc_a = np.zeros(_ROW)  # P_{v-1}
-        acc_b = np.zeros(_ROW)  # P_{v-2}
-        for v in range(1, min(k, kmax) + 1):
+            acc_a[c] = 0.0
+            acc_b[c] = 0.0
+        for v in range(1, min(k + 1, nE)):
             on1 = enabled[k + 1 - v, v]
             on2 = v >= 2 and enabled[k + 2 - v, v - 1]
             on_u = enabled[k + 1 - v, v]
@@ -324,9 +331,10 @@ def _mis_sums(kmax, enabled, power, VE, VL, TE, TL, n):
                       on2, on_u, power, acc_a, acc_b,
                       TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW], n)
         # light side: strategies (a + 1, k - a) connect at y_a, a = 0 .. k - 1
-        acc_a = np.zeros(_ROW)
-        acc_b = np.zeros(_ROW)
-        for a in range(min(k, nL_max)):
+        for c in range(n):
+            acc_a[c] = 0.0
+            acc_b[c] = 0.0
+        for a in range(min(k, nL)):
             on1 = enabled[a, k + 1 - a]
             on2 = a >= 1 and enabled[a - 1, k + 2 - a]
             on_u = enabled[a, k + 1 - a]
