@@ -80,7 +80,7 @@ import numpy as np
 
 from ._jit import jit
 from .bsdf import DIFFUSE
-from .camera import camera_tuple
+from .camera import _AREA, _FWD, _H, _POS, _RIGHT, _SX, _SY, _UP, _W, camera_tuple
 from .geometry import SEGMENT_END
 
 __all__ = ["BLOCK", "HEURISTICS", "scratch_size", "slot_count"]
@@ -161,7 +161,8 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     ns = 0
     for b0 in range(lo, hi, BLOCK):
         n = min(hi, b0 + BLOCK) - b0
-        _vertex_rows(G, E, L, b0, n, nE, nL, VE, VL)
+        _vertex_rows(G, E, b0, n, nE, VE, True)
+        _vertex_rows(G, L, b0, n, nL, VL, False)
         for r in range(_SUM * _ROW, (_BAD + 1) * _ROW):
             work[r] = 0.0
         for i in range(b0, b0 + n):
@@ -203,89 +204,67 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
 
 
 @jit
-def _vertex_rows(G, E, L, b0, n, nE, nL, VE, VL):
-    """Lay the first ``nE`` eye and ``nL`` light vertices of paths ``b0 .. b0 + n`` out
-    as rows (the module's fields); vertices past a subpath's end get rows that connect
-    nowhere."""
-    epos, enrm, eprim, ebeta, epf, _, ert, edl, ewp, ecp, ecnt = E
-    lpos, lnrm, lprim, lbeta, lpf, _, lrt, ldl, lwp, lcp, lcnt = L
+def _vertex_rows(G, W, b0, n, nV, rows, eye):
+    """Lay the first ``nV`` vertices of subpaths ``b0 .. b0 + n`` of ``W`` out as rows
+    (the module's fields); vertices past a subpath's end get rows that connect nowhere.
+
+    ``eye``: the eye subpaths, whose z0 (the pinhole) connects nowhere too and whose
+    vertices on a light also get α L_e and the light's area density; else the light
+    subpaths, whose y0 emits from its front (L_e⁽¹⁾ = 1/π, lights.emission_directional).
+    """
+    pos, nrm, prim, beta, pf, _, rt, dl, wp, cp, cnt = W
     tri_mat, sph_mat, n_tri = G.tri_mat, G.sph_mat, G.n_tri
     mat_type, mat_rgb = G.mat_type, G.mat_rgb
     prim_light, light_pmf, light_area, light_le = (G.prim_light, G.light_pmf, G.light_area,
                                                    G.light_le)
     for c in range(n):
         i = b0 + c
-        for v in range(nE):
+        for v in range(nV):
             R = v * _V + c
-            if v >= ecnt[i] or v == 0:
-                # the camera too: only its flag (not specular) is read
+            if v >= cnt[i] or (eye and v == 0):
                 for f in _DEAD:
-                    VE[R + f * _ROW] = 0.0
-                VE[R + _PF * _ROW] = 1.0
+                    rows[R + f * _ROW] = 0.0
+                rows[R + _PF * _ROW] = 1.0
                 continue
-            VE[R + _DL * _ROW] = 1.0 if edl[i, v] else 0.0
-            q = eprim[i, v]
-            m = tri_mat[q] if q < n_tri else sph_mat[q - n_tri]
-            side, fr, fg, fb, pb = _surface(
-                mat_type[m], (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2]),
-                (enrm[i, v, 0], enrm[i, v, 1], enrm[i, v, 2]),
-                (ebeta[i, v, 0], ebeta[i, v, 1], ebeta[i, v, 2]),
-                (ewp[i, v, 0], ewp[i, v, 1], ewp[i, v, 2]), ecp[i, v], False)
-            for a in range(3):
-                VE[R + (_PX + a) * _ROW] = epos[i, v, a]
-                VE[R + (_NX + a) * _ROW] = enrm[i, v, a]
-            VE[R + _FX * _ROW] = fr
-            VE[R + (_FX + 1) * _ROW] = fg
-            VE[R + (_FX + 2) * _ROW] = fb
-            VE[R + _SIDE * _ROW] = side
-            VE[R + _PF * _ROW] = epf[i, v]
-            VE[R + _RT * _ROW] = ert[i, v]
-            VE[R + _PB * _ROW] = pb
-            li = prim_light[eprim[i, v]]
-            cos_p = (enrm[i, v, 0] * ewp[i, v, 0] + enrm[i, v, 1] * ewp[i, v, 1]
-                     + enrm[i, v, 2] * ewp[i, v, 2])
-            if li >= 0 and cos_p > 0.0:  # on a light, seen from its front
-                for a in range(3):
-                    VE[R + (_LX + a) * _ROW] = ebeta[i, v, a] * light_le[li, a]
-                VE[R + _PL * _ROW] = light_pmf[li] / light_area[li]
-                # the emission density of the predecessor (cosine-weighted, as emitted)
-                VE[R + _PB * _ROW] = cos_p * _INV_PI * ecp[i, v]
-            else:
-                for a in range(3):
-                    VE[R + (_LX + a) * _ROW] = 0.0
-                VE[R + _PL * _ROW] = 0.0
-        for v in range(nL):
-            R = v * _V + c
-            if v >= lcnt[i]:
-                for f in _DEAD:
-                    VL[R + f * _ROW] = 0.0
-                VL[R + _PF * _ROW] = 1.0
-                continue
-            VL[R + _DL * _ROW] = 1.0 if ldl[i, v] else 0.0
-            if v == 0:
-                # y0 emits from its front: L_e⁽¹⁾ = 1/π (lights.emission_directional)
+            rows[R + _DL * _ROW] = 1.0 if dl[i, v] else 0.0
+            if v == 0:  # y0, on its light
                 side, pb = 1.0, 0.0
-                fr = lbeta[i, 0, 0] * _INV_PI
-                fg = lbeta[i, 0, 1] * _INV_PI
-                fb = lbeta[i, 0, 2] * _INV_PI
+                fr = beta[i, 0, 0] * _INV_PI
+                fg = beta[i, 0, 1] * _INV_PI
+                fb = beta[i, 0, 2] * _INV_PI
             else:
-                q = lprim[i, v]
+                q = prim[i, v]
                 m = tri_mat[q] if q < n_tri else sph_mat[q - n_tri]
                 side, fr, fg, fb, pb = _surface(
                     mat_type[m], (mat_rgb[m, 0], mat_rgb[m, 1], mat_rgb[m, 2]),
-                    (lnrm[i, v, 0], lnrm[i, v, 1], lnrm[i, v, 2]),
-                    (lbeta[i, v, 0], lbeta[i, v, 1], lbeta[i, v, 2]),
-                    (lwp[i, v, 0], lwp[i, v, 1], lwp[i, v, 2]), lcp[i, v], True)
+                    (nrm[i, v, 0], nrm[i, v, 1], nrm[i, v, 2]),
+                    (beta[i, v, 0], beta[i, v, 1], beta[i, v, 2]),
+                    (wp[i, v, 0], wp[i, v, 1], wp[i, v, 2]), cp[i, v], not eye)
             for a in range(3):
-                VL[R + (_PX + a) * _ROW] = lpos[i, v, a]
-                VL[R + (_NX + a) * _ROW] = lnrm[i, v, a]
-            VL[R + _FX * _ROW] = fr
-            VL[R + (_FX + 1) * _ROW] = fg
-            VL[R + (_FX + 2) * _ROW] = fb
-            VL[R + _SIDE * _ROW] = side
-            VL[R + _PF * _ROW] = lpf[i, v]
-            VL[R + _RT * _ROW] = lrt[i, v]
-            VL[R + _PB * _ROW] = pb
+                rows[R + (_PX + a) * _ROW] = pos[i, v, a]
+                rows[R + (_NX + a) * _ROW] = nrm[i, v, a]
+            rows[R + _FX * _ROW] = fr
+            rows[R + (_FX + 1) * _ROW] = fg
+            rows[R + (_FX + 2) * _ROW] = fb
+            rows[R + _SIDE * _ROW] = side
+            rows[R + _PF * _ROW] = pf[i, v]
+            rows[R + _RT * _ROW] = rt[i, v]
+            rows[R + _PB * _ROW] = pb
+            if not eye:
+                continue
+            li = prim_light[prim[i, v]]
+            cos_p = (nrm[i, v, 0] * wp[i, v, 0] + nrm[i, v, 1] * wp[i, v, 1]
+                     + nrm[i, v, 2] * wp[i, v, 2])
+            if li >= 0 and cos_p > 0.0:  # on a light, seen from its front
+                for a in range(3):
+                    rows[R + (_LX + a) * _ROW] = beta[i, v, a] * light_le[li, a]
+                rows[R + _PL * _ROW] = light_pmf[li] / light_area[li]
+                # the emission density of the predecessor (cosine-weighted, as emitted)
+                rows[R + _PB * _ROW] = cos_p * _INV_PI * cp[i, v]
+            else:
+                for a in range(3):
+                    rows[R + (_LX + a) * _ROW] = 0.0
+                rows[R + _PL * _ROW] = 0.0
 
 
 @jit(inline="always")
@@ -464,11 +443,11 @@ def _join(y, z, te, tl, power, mis, eps, n, work):
 def _to_camera(y, tl, cam, power, mis, eps, n, work):
     """t = 1: connect the light vertex ``y`` of every path to the pinhole (its pixel to
     the work rows too, -1 outside the film)."""
-    px, py, pz = cam[0], cam[1], cam[2]
-    fx_, fy_, fz_ = cam[3], cam[4], cam[5]
-    rx, ry, rz = cam[6], cam[7], cam[8]
-    ux, uy, uz = cam[9], cam[10], cam[11]
-    W, H, area, sx, sy = cam[12], cam[13], cam[14], cam[17], cam[18]
+    px, py, pz = cam[_POS], cam[_POS + 1], cam[_POS + 2]
+    fx_, fy_, fz_ = cam[_FWD], cam[_FWD + 1], cam[_FWD + 2]
+    rx, ry, rz = cam[_RIGHT], cam[_RIGHT + 1], cam[_RIGHT + 2]
+    ux, uy, uz = cam[_UP], cam[_UP + 1], cam[_UP + 2]
+    W, H, area, sx, sy = cam[_W], cam[_H], cam[_AREA], cam[_SX], cam[_SY]
     iw = int(W)
     for c in range(n):
         yx = y[(_PX + 0) * _ROW + c]
