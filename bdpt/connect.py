@@ -378,6 +378,18 @@ def _hit_light(z, te, power, mis, n, work):
         work[(_SUM + 2) * _ROW + c] += cb if add else 0.0
 
 
+@jit(inline="always")
+def _result(cr, cg, cb, wgt, some, ox, oy, oz, qx, qy, qz):
+    """A strategy's work rows for one path (_OC .. _OFLAG): the weighted contribution, the
+    shadow segment from o to q, and whether to cast it (invalid where not finite)."""
+    cr *= wgt
+    cg *= wgt
+    cb *= wgt
+    finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
+    flag = (_RAY if finite else _INVALID) if some else _SKIP
+    return cr, cg, cb, ox, oy, oz, qx - ox, qy - oy, qz - oz, flag
+
+
 @jit
 def _join(y, z, te, tl, power, mis, eps, n, work):
     """s >= 1, t >= 2: connect the light vertex ``y`` and the eye vertex ``z`` of every
@@ -418,25 +430,12 @@ def _join(y, z, te, tl, power, mis, eps, n, work):
             if power:
                 p = p * p
             wgt = 1.0 / (1.0 + p * (te[c] + tl[c]))
-        cr *= wgt
-        cg *= wgt
-        cb *= wgt
-        finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
         ey = eps if cy > 0.0 else -eps
         ez = eps if cz < 0.0 else -eps
-        ox = yx + ey * nyx
-        oy = yy + ey * nyy
-        oz = yz + ey * nyz
-        work[(_OC + 0) * _ROW + c] = cr
-        work[(_OC + 1) * _ROW + c] = cg
-        work[(_OC + 2) * _ROW + c] = cb
-        work[(_OO + 0) * _ROW + c] = ox
-        work[(_OO + 1) * _ROW + c] = oy
-        work[(_OO + 2) * _ROW + c] = oz
-        work[(_OD + 0) * _ROW + c] = zx + ez * nzx - ox
-        work[(_OD + 1) * _ROW + c] = zy + ez * nzy - oy
-        work[(_OD + 2) * _ROW + c] = zz + ez * nzz - oz
-        work[_OFLAG * _ROW + c] = (_RAY if finite else _INVALID) if some else _SKIP
+        r = _result(cr, cg, cb, wgt, some, yx + ey * nyx, yy + ey * nyy, yz + ey * nyz,
+                    zx + ez * nzx, zy + ez * nzy, zz + ez * nzz)
+        for f in range(_OFLAG + 1):
+            work[f * _ROW + c] = r[f]
 
 
 @jit
@@ -488,24 +487,11 @@ def _to_camera(y, tl, cam, power, mis, eps, n, work):
         if mis:
             p = qs * qs if power else qs
             wgt = 1.0 / (1.0 + p * tl[c])
-        cr *= wgt
-        cg *= wgt
-        cb *= wgt
-        finite = abs(cr) < np.inf and abs(cg) < np.inf and abs(cb) < np.inf
         ey = eps if cy > 0.0 else -eps
-        ox = yx + ey * nyx
-        oy = yy + ey * nyy
-        oz = yz + ey * nyz
-        work[(_OC + 0) * _ROW + c] = cr
-        work[(_OC + 1) * _ROW + c] = cg
-        work[(_OC + 2) * _ROW + c] = cb
-        work[(_OO + 0) * _ROW + c] = ox
-        work[(_OO + 1) * _ROW + c] = oy
-        work[(_OO + 2) * _ROW + c] = oz
-        work[(_OD + 0) * _ROW + c] = px - ox
-        work[(_OD + 1) * _ROW + c] = py - oy
-        work[(_OD + 2) * _ROW + c] = pz - oz
-        work[_OFLAG * _ROW + c] = (_RAY if finite else _INVALID) if some else _SKIP
+        r = _result(cr, cg, cb, wgt, some, yx + ey * nyx, yy + ey * nyy, yz + ey * nyz,
+                    px, py, pz)
+        for f in range(_OFLAG + 1):
+            work[f * _ROW + c] = r[f]
         work[_OPIX * _ROW + c] = np.float64(pix if ok else -1)
 
 
