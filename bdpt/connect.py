@@ -70,6 +70,15 @@ rows are addressed at offsets fixed at compile time, which is what lets it prove
 the loops' stores do not overlap their loads. Each strategy's shadow rays are then packed
 in path order, so each path's contributions reach its pixel in the order of (k, s),
 however the paths are cut into chunks and blocks.
+
+References
+----------
+.. [1] E. Veach, "Robust Monte Carlo Methods for Light Transport Simulation", PhD thesis,
+   Stanford University, 1997, Chapters 9 and 10.
+.. [2] D. van Antwerpen, "Recursive MIS computation for streaming BDPT on the GPU",
+   technical report, Delft University of Technology, 2011.
+.. [3] I. Georgiev, "Implementing vertex connection and merging", technical report,
+   Saarland University, 2012.
 """
 
 from __future__ import annotations
@@ -210,7 +219,8 @@ def _vertex_rows(G, W, b0, n, nV, rows, eye):
 
     ``eye``: the eye subpaths, whose z0 (the pinhole) connects nowhere too and whose
     vertices on a light also get α L_e and the light's area density; else the light
-    subpaths, whose y0 emits from its front (L_e⁽¹⁾ = 1/π, lights.emission_directional).
+    subpaths, whose y0 emits from its front: Veach's L_e⁽¹⁾(y0 -> w) is 1/π in front of a
+    diffuse emitter and 0 behind it.
     """
     pos, nrm, prim, beta, pf, _, rt, dl, wp, cp, cnt = W
     tri_mat, sph_mat, n_tri = G.tri_mat, G.sph_mat, G.n_tri

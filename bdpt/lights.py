@@ -102,12 +102,6 @@ def emission_pdf(n, w):
 
 
 @jit
-def emission_directional(n, w):
-    """Veach's L_e⁽¹⁾(y0 -> w): 1/π in front of a diffuse emitter, else 0."""
-    return _INV_PI if dot(n, w) > 0.0 else 0.0
-
-
-@jit
 def _sample_many(G, u, pos, nrm, prim, pdf):
     cdf, lprim, pmf, area = G.light_cdf, G.light_prim, G.light_pmf, G.light_area
     p0, e1, e2, tn = G.tri_p0, G.tri_e1, G.tri_e2, G.tri_n
