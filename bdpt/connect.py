@@ -314,10 +314,9 @@ def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
         for v in range(1, min(k + 1, nE)):
             on1 = enabled[k + 1 - v, v]
             on2 = v >= 2 and enabled[k + 2 - v, v - 1]
-            on_u = enabled[k + 1 - v, v]
             _side_row(VE[v * _V:(v + 1) * _V], VE[(v - 1) * _V:v * _V],
                       VE[max(v - 2, 0) * _V:(max(v - 2, 0) + 1) * _V], v >= 2, v >= 3, on1,
-                      on2, on_u, power, acc_a, acc_b,
+                      on2, power, acc_a, acc_b,
                       TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW], n)
         # light side: strategies (a + 1, k - a) connect at y_a, a = 0 .. k - 1
         for c in range(n):
@@ -326,18 +325,19 @@ def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
         for a in range(min(k, nL)):
             on1 = enabled[a, k + 1 - a]
             on2 = a >= 1 and enabled[a - 1, k + 2 - a]
-            on_u = enabled[a, k + 1 - a]
             _side_row(VL[a * _V:(a + 1) * _V], VL[max(a - 1, 0) * _V:(max(a - 1, 0) + 1) * _V],
                       VL[max(a - 2, 0) * _V:(max(a - 2, 0) + 1) * _V], a >= 1, a >= 2, on1,
-                      on2, on_u, power, acc_a, acc_b,
+                      on2, power, acc_a, acc_b,
                       TL[(k * nL_max + a) * _ROW:(k * nL_max + a + 1) * _ROW], n)
 
 
 @jit
-def _side_row(x, x1, x2, has1, has2, on1, on2, on_u, power, acc_a, acc_b, out, n):
+def _side_row(x, x1, x2, has1, has2, on1, on2, power, acc_a, acc_b, out, n):
     """One side's sum for a connection at vertex ``x`` (its predecessors ``x1``, ``x2``
-    where ``has1``, ``has2``), then the Horner step of the sums past it (``acc_a``, the
-    sum up to the predecessor, becomes the sum up to ``x``; ``acc_b`` the one before)."""
+    where ``has1``, ``has2``; ``on1``, ``on2`` whether the strategies connecting one and
+    two vertices further out are enabled), then the Horner step of the sums past it
+    (``acc_a``, the sum up to the predecessor, becomes the sum up to ``x``; ``acc_b`` the
+    one before)."""
     for c in range(n):
         dl1 = x1[_DL * _ROW + c] if has1 else 0.0
         dl2 = x2[_DL * _ROW + c] if has2 else 0.0
@@ -359,7 +359,8 @@ def _side_row(x, x1, x2, has1, has2, on1, on2, on_u, power, acc_a, acc_b, out, n
         rt = x[_RT * _ROW + c]
         if power:
             rt = rt * rt
-        on = 1.0 if on_u and x[_DL * _ROW + c] == 0.0 and dl1 == 0.0 else 0.0
+        # the strategy connecting one vertex further out, from past the junction now
+        on = 1.0 if on1 and x[_DL * _ROW + c] == 0.0 and dl1 == 0.0 else 0.0
         acc_b[c] = acc_a[c]
         acc_a[c] = 0.0 if rt == 0.0 else rt * (on + acc_a[c])
 
