@@ -162,26 +162,25 @@ def camera_project(cam, p):
 
     Returns ``(pixel, w, dist, cos θ)``: the pixel index (row-major, -1 when ``p`` is
     outside the film or behind the camera), the unit direction from the pinhole to ``p``,
-    the distance and cos θ.
+    the distance and cos θ (0 behind the camera). Without branches, so that the loop of
+    light-tracing connections over a block of paths that calls it is vectorised
+    (:mod:`bdpt.connect`).
     """
     v = sub(p, camera_position(cam))
     dist = math.sqrt(dot(v, v))
     w = scale(v, 1.0 / dist)
     c = w[0] * cam[_FWD] + w[1] * cam[_FWD + 1] + w[2] * cam[_FWD + 2]
-    if not (c > 0.0):
-        return -1, w, dist, 0.0
     # the film point (w . right, w . up) / c in units of tan, scaled to raster units: one
-    # division for both coordinates (this runs for every light vertex of every path)
+    # division for both coordinates
     ic = 1.0 / c
     fx = 0.5 * cam[_W] + (w[0] * cam[_RIGHT] + w[1] * cam[_RIGHT + 1]
                           + w[2] * cam[_RIGHT + 2]) * ic * cam[_SX]
     fy = 0.5 * cam[_H] - (w[0] * cam[_UP] + w[1] * cam[_UP + 1]
                           + w[2] * cam[_UP + 2]) * ic * cam[_SY]
-    if not (fx >= 0.0 and fx < cam[_W] and fy >= 0.0 and fy < cam[_H]):
-        return -1, w, dist, c
-    ix = min(int(fx), int(cam[_W]) - 1)
-    iy = min(int(fy), int(cam[_H]) - 1)
-    return iy * int(cam[_W]) + ix, w, dist, c
+    seen = c > 0.0 and fx >= 0.0 and fx < cam[_W] and fy >= 0.0 and fy < cam[_H]
+    ix = min(int(fx) if seen else 0, int(cam[_W]) - 1)  # fx may be NaN where not seen
+    iy = min(int(fy) if seen else 0, int(cam[_H]) - 1)
+    return (iy * int(cam[_W]) + ix if seen else -1), w, dist, (c if c > 0.0 else 0.0)
 
 
 @jit

@@ -89,7 +89,7 @@ import numpy as np
 
 from ._jit import jit
 from .bsdf import DIFFUSE
-from .camera import _AREA, _FWD, _H, _POS, _RIGHT, _SX, _SY, _UP, _W, camera_tuple
+from .camera import _POS, camera_pdf_dir, camera_project, camera_tuple
 from .geometry import SEGMENT_END
 
 __all__ = ["BLOCK", "HEURISTICS", "scratch_size", "slot_count"]
@@ -454,11 +454,6 @@ def _to_camera(y, tl, cam, power, mis, eps, n, work):
     """t = 1: connect the light vertex ``y`` of every path to the pinhole (its pixel to
     the work rows too, -1 outside the film)."""
     px, py, pz = cam[_POS], cam[_POS + 1], cam[_POS + 2]
-    fx_, fy_, fz_ = cam[_FWD], cam[_FWD + 1], cam[_FWD + 2]
-    rx, ry, rz = cam[_RIGHT], cam[_RIGHT + 1], cam[_RIGHT + 2]
-    ux, uy, uz = cam[_UP], cam[_UP + 1], cam[_UP + 2]
-    W, H, area, sx, sy = cam[_W], cam[_H], cam[_AREA], cam[_SX], cam[_SY]
-    iw = int(W)
     for c in range(n):
         yx = y[(_PX + 0) * _ROW + c]
         yy = y[(_PX + 1) * _ROW + c]
@@ -466,29 +461,15 @@ def _to_camera(y, tl, cam, power, mis, eps, n, work):
         nyx = y[(_NX + 0) * _ROW + c]
         nyy = y[(_NX + 1) * _ROW + c]
         nyz = y[(_NX + 2) * _ROW + c]
-        # camera.camera_project, without branches
-        vx = yx - px
-        vy = yy - py
-        vz = yz - pz
-        dist = math.sqrt(vx * vx + vy * vy + vz * vz)
-        inv = 1.0 / dist
-        wx = vx * inv  # from the pinhole towards y
-        wy = vy * inv
-        wz = vz * inv
-        cos_c = wx * fx_ + wy * fy_ + wz * fz_
-        ic = 1.0 / cos_c
-        fx = 0.5 * W + (wx * rx + wy * ry + wz * rz) * ic * sx
-        fy = 0.5 * H - (wx * ux + wy * uy + wz * uz) * ic * sy
-        seen = cos_c > 0.0 and fx >= 0.0 and fx < W and fy >= 0.0 and fy < H
-        ix = min(int(fx) if seen else 0, iw - 1)
-        iy = min(int(fy) if seen else 0, int(H) - 1)
-        pix = iy * iw + ix
+        pix, wc, dist, cos_c = camera_project(cam, (yx, yy, yz))
+        wx, wy, wz = wc  # from the pinhole towards y
+        seen = pix >= 0
         # towards the camera, y's BSDF (or L_e⁽¹⁾) is seen from its predecessor's side
         cy = -(nyx * wx + nyy * wy + nyz * wz)
         ok = seen and cy * y[_SIDE * _ROW + c] > 0.0
         # G W_e = p(ω) cos_y / d², the camera's density for y as an area density
         cos_y = abs(nyx * wx + nyy * wy + nyz * wz)
-        qs = 1.0 / (area * cos_c * cos_c * cos_c) * cos_y / (dist * dist)
+        qs = camera_pdf_dir(cam, cos_c) * cos_y / (dist * dist)
         qs = qs if ok else 0.0
         cr = y[(_FX + 0) * _ROW + c] * qs
         cg = y[(_FX + 1) * _ROW + c] * qs

@@ -381,14 +381,13 @@ class _Tracer:
     and resolved into what each sample adds to the film, all on one thread, and no thread
     waits for the other between depths. The subpaths, shadow rays (with what each
     decides), ray buffers and the connections' scratch a chunk needs are a chunk's worth
-    of storage taken from a pool, one set per thread: they stay in that core's caches, and
-    do not grow with the
-    batch, which holds only each sample's sum for its own pixel and its splats (and the
-    sampler's coordinates). Every ray buffer is written in float32 by the kernels
-    themselves. The calling thread also computes the sampler's coordinates of the next
-    batch and adds the batch before to the film (serially, so that contributions are
-    added in the same order whatever the thread count) while the other threads trace:
-    the batches' results alternate between two sets of storage.
+    of storage taken from a pool, one set per thread: they stay in that core's caches,
+    and do not grow with the batch, which holds only each sample's sum for its own pixel
+    and its splats (and the sampler's coordinates). Every ray buffer is written in
+    float32 by the kernels themselves. The calling thread also computes the sampler's
+    coordinates of the next batch and adds the batch before to the film (serially, so that
+    contributions are added in the same order whatever the thread count) while the other
+    threads trace: the batches' results alternate between two sets of storage.
     """
 
     def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch,

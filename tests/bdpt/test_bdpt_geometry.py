@@ -72,6 +72,37 @@ def test_occlusion_agrees_with_closest_hits():
     assert 0.05 < closer.mean() < 0.95  # both cases occur (the ball and the light block)
 
 
+def test_the_connections_sphere_test_agrees_with_the_walks():
+    """connect tests its shadow segments against the spheres without branches, so that
+    its loop over a block of paths is vectorised; it must decide exactly as
+    geometry.spheres_block, the scalar test (segments from outside, from inside, grazing,
+    ending short of the sphere and ending inside it)."""
+    from bdpt import connect as C
+    from bdpt.geometry import SEGMENT_END, _spheres_block_many
+
+    geo = Geometry(bdpt.scenes.get("glass_sphere"))
+    G = geo.arrays
+    c, r = G.sph_c[0], G.sph_r[0]
+    n = C.BLOCK
+    for case in range(6):
+        o = c + _dirs(n) * r * RNG.uniform(0.2, 3.0, (n, 1))  # inside and outside
+        q = c + _dirs(n) * r * RNG.uniform(0.2, 3.0, (n, 1))
+        if case == 5:  # grazing: through points a hair inside and outside the surface
+            q = c + _dirs(n) * r * (1 + RNG.uniform(-1e-9, 1e-9, (n, 1)))
+        d = q - o
+        work = np.zeros(C._WORK * C._ROW)
+        for a in range(3):
+            work[(C._OO + a) * C._ROW:(C._OO + a) * C._ROW + n] = o[:, a]
+            work[(C._OD + a) * C._ROW:(C._OD + a) * C._ROW + n] = d[:, a]
+        work[C._OFLAG * C._ROW:C._OFLAG * C._ROW + n] = C._RAY
+        C._sphere_blocks(c[0], c[1], c[2], r, n, work)
+        got = work[C._OFLAG * C._ROW:C._OFLAG * C._ROW + n] == C._SKIP
+        want = np.empty(n, np.bool_)
+        _spheres_block_many(G, o, d, np.full(n, SEGMENT_END), want)
+        np.testing.assert_array_equal(got, want)
+        assert 0 < want.sum() < n  # both answers occur
+
+
 def test_two_threads_give_the_same_answers_as_one():
     scene = bdpt.scenes.get("glass_sphere")
     o = RNG.uniform(-0.9, 0.9, (100_000, 3)) + [0, 1, 0.5]
