@@ -178,7 +178,7 @@ class Geometry:
         sph_c, sph_r, sph_sign, sph_mat, sph_emit, sph_shape = [], [], [], [], [], []
         nv = 0
         self.watertight = {}
-        for i, e in enumerate(scene.shapes):
+        for i, e in enumerate(scene._shape_entries()):
             emission = e.get("emission", [0.0, 0.0, 0.0])
             m = names.index(e["material"])
             if e["type"] == "sphere":

@@ -461,18 +461,18 @@ class _Tracer:
         pixel = ids % P
         index = ids // P
         ahead, self._ahead = self._ahead, None
-        if ahead is not None and np.array_equal(ahead[0], ids):
-            u = ahead[1]
-        else:
-            u = self._samples(pixel, index)
+        # without them computed in advance (the first batch), each chunk's coordinates
+        # are computed by the thread that takes it, rather than all before any chunk
+        u = ahead[1] if ahead is not None and np.array_equal(ahead[0], ids) else None
         own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
         def part(lo, hi):
             # the chunk's rows of the batch arrays, traced in a store of its own
+            uc = self._samples(pixel[lo:hi], index[lo:hi]) if u is None else u[lo:hi]
             store = self._free.get()
             try:
-                return (self._walk(store, pixel[lo:hi], u[lo:hi])
+                return (self._walk(store, pixel[lo:hi], uc)
                         + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
                                         splat_to[lo:hi], bad[lo:hi]))
             finally:
@@ -504,9 +504,10 @@ class _Tracer:
         return store.E, store.L
 
     def _samples(self, pixel, index):
-        """The sampler's coordinates, computed on the calling thread alone: as a parallel
-        kernel its idle threads would spin, taking a core from the render's own threads,
-        while it can instead overlap the walks of the batch before (:meth:`trace`)."""
+        """The sampler's coordinates, computed on this thread alone: as a parallel kernel
+        its idle threads would spin, taking a core from the render's own threads, while
+        on one thread it overlaps their work (:meth:`trace`: the next batch's during the
+        walks of this one, a first batch's chunk by chunk on the thread tracing it)."""
         before = numba.get_num_threads()
         numba.set_num_threads(1)
         try:

@@ -197,6 +197,9 @@ class Scene:
         self._source = source or f"<scene {name!r}>"
         self._base = Path(base_dir) if base_dir is not None else Path.cwd()
         self._mesh_cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        # shape index -> (its entry, mesh_arrays of it): entries are only ever appended,
+        # and never change once added
+        self._arrays_cache: dict[int, tuple[dict, np.ndarray, np.ndarray]] = {}
 
     # ---- views --------------------------------------------------------------------------
     @property
@@ -485,21 +488,34 @@ class Scene:
 
     def mesh_arrays(self, index: int):
         """Vertices and faces of ``shapes[index]`` (a mesh or triangles), transformed and
-        flipped as the scene says; float64 (V, 3) and int64 (F, 3)."""
+        flipped as the scene says; float64 (V, 3) and int64 (F, 3), read-only (they are
+        kept for the next call)."""
         e = self._doc["shapes"][index]
+        cached = self._arrays_cache.get(index)
+        if cached is not None and cached[0] is e:
+            return cached[1], cached[2]
         if e["type"] == "triangles":
-            return np.asarray(e["vertices"], np.float64), np.asarray(e["faces"], np.int64)
-        if e["type"] != "mesh":
+            v, f = np.asarray(e["vertices"], np.float64), np.asarray(e["faces"], np.int64)
+        elif e["type"] != "mesh":
             raise ValueError(f"shapes[{index}] is a {e['type']}, not a mesh")
-        v, f = self._mesh(e["file"], f"shapes[{index}].file")
-        if "transform" in e:
-            m = np.asarray(e["transform"])
-            v = v @ m[:3, :3].T + m[:3, 3]
-            if np.linalg.det(m[:3, :3]) < 0:  # a mirroring transform turns the winding
+        else:
+            v, f = self._mesh(e["file"], f"shapes[{index}].file")
+            if "transform" in e:
+                m = np.asarray(e["transform"])
+                v = v @ m[:3, :3].T + m[:3, 3]
+                if np.linalg.det(m[:3, :3]) < 0:  # a mirroring transform turns the winding
+                    f = f[:, ::-1]
+            if e["flip_normals"]:
                 f = f[:, ::-1]
-        if e["flip_normals"]:
-            f = f[:, ::-1]
-        return v, np.ascontiguousarray(f)
+        v, f = np.array(v, np.float64), np.array(f, np.int64)  # own, contiguous copies
+        v.flags.writeable = f.flags.writeable = False
+        self._arrays_cache[index] = (e, v, f)
+        return v, f
+
+    def _shape_entries(self) -> list:
+        """The shape entries themselves, not copies (as :attr:`shapes` gives): for the
+        package's own readers, which must not change them."""
+        return self._doc["shapes"]
 
     def _resolved_doc(self):
         doc = copy.deepcopy(self._doc)

@@ -11,7 +11,7 @@ import pytest
 
 import bdpt
 import lowdisc
-from bdpt._jit import bind
+from bdpt._jit import bind, type_key
 from bdpt.camera import Camera
 from bdpt.connect import BLOCK, connect, resolve, scratch_size, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
@@ -232,6 +232,50 @@ def test_bind_gives_the_function_the_dispatcher_would_run():
     bind(resolve, occluded, pending, m, *got)(occluded, pending, m, *got)
     for a, b in zip(got, want, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def _typed_values():
+    """Values of many Numba types, several of the same type: arrays of every layout,
+    read-only and unaligned ones, tuples, namedtuples, Python and NumPy scalars."""
+    a = np.zeros((4, 6))
+    ro = a.copy()
+    ro.flags.writeable = False
+    unaligned = np.frombuffer(np.zeros(8 * 8 + 1, np.uint8).data, np.float64, 8, 1)
+    pair = bdpt.subpaths.RayState
+    return [a, np.ones((2, 3)), a.T, a[:, ::2], a[0], a[:, 0], ro, unaligned,
+            np.zeros(5, np.float32), np.zeros(5, np.int32), np.zeros(5, np.bool_),
+            np.zeros((2, 2, 2)), np.zeros(3, np.complex128), (a, 1), (np.ones((3, 3)), 7),
+            (a, 1.0), (), pair(a, a, a, a[0]), pair(a, a, a, a[:, 0]), 1, -5, 2**62,
+            2**63 - 1, 1.5, True, False, np.float32(1.0), np.float64(2.0), np.int32(3),
+            np.int64(4), np.bool_(True)]
+
+
+def test_the_type_key_is_as_fine_as_numbas_types():
+    """bind keeps its bindings by type_key, and calls them unchecked: values with equal
+    keys must have equal Numba types (the converse only costs a second binding)."""
+    from numba import typeof
+
+    values = _typed_values()
+    keys = [type_key(v) for v in values]
+    assert None not in keys
+    for i, u in enumerate(values):
+        for j, v in enumerate(values):
+            if keys[i] == keys[j]:
+                assert typeof(u) == typeof(v), (u, v)
+    # arrays that differ only in layout, writeability or alignment are told apart
+    assert len({keys[k] for k in (0, 2, 3, 6, 7)}) == 5
+    # values Numba would type otherwise, or not at all, are not keyed
+    assert type_key(2**63) is None and type_key((1, "x")) is None and type_key([1]) is None
+
+
+def test_bind_keeps_a_binding_for_each_type_and_only_for_it():
+    occluded = np.zeros(4, np.int32)
+    pending = (np.zeros(4, np.int32), np.zeros(4, np.int32), np.zeros((4, 3)))
+    own, splat_to = np.zeros((2, 3)), np.zeros((2, 4), np.int32)
+    first = bind(resolve, occluded, pending, 0, own, splat_to)
+    assert bind(resolve, occluded.copy(), pending, 3, own.copy(), splat_to) is first
+    other = bind(resolve, occluded, pending, 0, np.zeros((2, 6))[:, ::2], splat_to)
+    assert other is not first and other.__name__ == first.__name__
 
 
 def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch):

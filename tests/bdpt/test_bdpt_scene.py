@@ -81,6 +81,22 @@ def test_mesh_transform_and_flip(tmp_path):
                                [[1, 0, 0]], atol=1e-12)
 
 
+def test_mesh_arrays_are_kept_read_only_and_follow_new_shapes(tmp_path):
+    scene = _room(tmp_path)
+    v, f = scene.mesh_arrays(0)
+    assert scene.mesh_arrays(0)[0] is v  # kept: a render does not convert them again
+    assert not v.flags.writeable and not f.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        v[0, 0] = 1.0
+    box = trimesh.creation.box(extents=(0.5, 0.5, 0.5))
+    np.testing.assert_array_equal(scene.mesh_arrays(1)[0], box.vertices + (0.0, 0.25, 0.0))
+    np.testing.assert_array_equal(v, np.asarray(scene.shapes[0]["vertices"]))
+    # a shape added later has arrays of its own
+    scene.add_triangles([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], "white")
+    np.testing.assert_array_equal(scene.mesh_arrays(4)[1], [[0, 1, 2]])
+    assert scene.mesh_arrays(0)[0] is v
+
+
 @pytest.mark.parametrize("name", bdpt.scenes.NAMES)
 def test_builtin_scene_files_match_their_builders(name):
     assert bdpt.scenes.load(name) == bdpt.scenes.get(name)
