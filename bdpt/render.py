@@ -416,7 +416,7 @@ class _Tracer:
             self._free.put(store)
         self.rays = 0
         self.invalid = 0
-        self._ahead = None  # (ids, coordinates) of the next batch, computed in advance
+        self._ahead = None  # (ids, pixels, indices, coordinates) of the next batch
         self._entries = {}  # kernel -> its compiled function for the tracer's arguments
 
     @staticmethod
@@ -458,12 +458,14 @@ class _Tracer:
         sampler's coordinates of ``next_ids``, the next batch, if given.
         """
         n = ids.size
-        pixel = ids % P
-        index = ids // P
         ahead, self._ahead = self._ahead, None
-        # without them computed in advance (the first batch), each chunk's coordinates
-        # are computed by the thread that takes it, rather than all before any chunk
-        u = ahead[1] if ahead is not None and np.array_equal(ahead[0], ids) else None
+        if ahead is not None and np.array_equal(ahead[0], ids):
+            _, pixel, index, u = ahead
+        else:
+            # not computed in advance (the first batch): each chunk's coordinates are
+            # computed by the thread that takes it, rather than all before any chunk
+            index, pixel = np.divmod(ids, P)
+            u = None
         own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
@@ -482,7 +484,9 @@ class _Tracer:
             if before is not None:
                 before()
             if next_ids is not None:
-                self._ahead = (next_ids, self._samples(next_ids % P, next_ids // P))
+                index_next, pixel_next = np.divmod(next_ids, P)
+                self._ahead = (next_ids, pixel_next, index_next,
+                               self._samples(pixel_next, index_next))
 
         self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=first))
         self.invalid += int(bad.sum())
