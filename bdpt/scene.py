@@ -507,7 +507,7 @@ class Scene:
                     f = f[:, ::-1]
             if e["flip_normals"]:
                 f = f[:, ::-1]
-        v, f = np.array(v, np.float64), np.array(f, np.int64)  # own, contiguous copies
+        v, f = np.ascontiguousarray(v, np.float64), np.ascontiguousarray(f, np.int64)
         v.flags.writeable = f.flags.writeable = False
         self._arrays_cache[index] = (e, v, f)
         return v, f
