@@ -461,20 +461,17 @@ class _Tracer:
         ahead, self._ahead = self._ahead, None
         if ahead is not None and np.array_equal(ahead[0], ids):
             _, pixel, index, u = ahead
-        else:
-            # not computed in advance (the first batch): each chunk's coordinates are
-            # computed by the thread that takes it, rather than all before any chunk
+        else:  # the first batch
             index, pixel = np.divmod(ids, P)
-            u = None
+            u = self._samples(pixel, index)
         own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
         def part(lo, hi):
             # the chunk's rows of the batch arrays, traced in a store of its own
-            uc = self._samples(pixel[lo:hi], index[lo:hi]) if u is None else u[lo:hi]
             store = self._free.get()
             try:
-                return (self._walk(store, pixel[lo:hi], uc)
+                return (self._walk(store, pixel[lo:hi], u[lo:hi])
                         + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
                                         splat_to[lo:hi], bad[lo:hi]))
             finally:
@@ -508,10 +505,11 @@ class _Tracer:
         return store.E, store.L
 
     def _samples(self, pixel, index):
-        """The sampler's coordinates, computed on this thread alone: as a parallel kernel
-        its idle threads would spin, taking a core from the render's own threads, while
-        on one thread it overlaps their work (:meth:`trace`: the next batch's during the
-        walks of this one, a first batch's chunk by chunk on the thread tracing it)."""
+        """The sampler's coordinates, computed on the calling thread alone: as a parallel
+        kernel its idle threads would spin, taking a core from the render's own threads,
+        while it can instead overlap the walks of the batch before (:meth:`trace`). Only
+        ever the calling thread: Numba's workqueue threading layer aborts the process when
+        parallel kernels run on two threads at once."""
         before = numba.get_num_threads()
         numba.set_num_threads(1)
         try:

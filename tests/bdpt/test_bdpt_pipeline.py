@@ -3,6 +3,7 @@ pack for Embree, each checked against the plain NumPy it replaces."""
 
 from __future__ import annotations
 
+import os
 import sys
 import threading
 
@@ -276,6 +277,23 @@ def test_bind_keeps_a_binding_for_each_type_and_only_for_it():
     assert bind(resolve, occluded.copy(), pending, 3, own.copy(), splat_to) is first
     other = bind(resolve, occluded, pending, 0, np.zeros((2, 6))[:, ::2], splat_to)
     assert other is not first and other.__name__ == first.__name__
+
+
+def test_a_render_on_two_threads_runs_under_the_workqueue_threading_layer():
+    """Numba's workqueue layer (the one always present) aborts the process when parallel
+    kernels, such as the samplers', run on two threads at once: the renderer calls them
+    from one thread only, whatever its thread count."""
+    import subprocess
+
+    code = ("import numba, bdpt; "
+            "r = bdpt.render('office', sampler='rqmc-padded', spp=4, m=4, width=64, "
+            "height=32, threads=2, batch_size=4096, seed=1); "
+            "print(numba.threading_layer(), r.spp_done, r.invalid)")
+    env = {**os.environ, "NUMBA_THREADING_LAYER": "workqueue"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["workqueue", "4", "0"]
 
 
 def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch):
