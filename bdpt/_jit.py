@@ -37,9 +37,9 @@ def type_key(value):
 
     An array's type is its dtype, dimensions, layout (C, F or any), whether it is
     read-only and whether it is aligned (``numba.typeof``); a tuple's is its class and
-    its items' types; a Python int's is int64 when it fits in 63 bits (Numba would type
-    a larger one otherwise). Computing it takes microseconds where ``typeof`` takes
-    hundreds for a namedtuple of arrays.
+    its items' types; a Python int's is int64 when its magnitude has fewer than 64 bits
+    (Numba types a larger one otherwise, or not at all). Computing it takes microseconds
+    where ``typeof`` takes hundreds for a namedtuple of arrays.
     """
     if isinstance(value, np.ndarray):
         flags = value.flags
@@ -52,7 +52,7 @@ def type_key(value):
     if kind is bool or kind is float:
         return kind
     if kind is int:
-        return kind if -(1 << 63) <= value < (1 << 63) else None
+        return kind if value.bit_length() < 64 else None
     if isinstance(value, np.number | np.bool_):
         return np.generic, value.dtype
     return None
