@@ -129,10 +129,21 @@ def slot_count(kmax: int) -> int:
     return kmax * (kmax + 3) // 2
 
 
+@jit
+def _scratch_layout(kmax):
+    """Where the parts of :func:`connect`'s scratch start: a block's eye vertices, the L
+    and E sums, the work rows, then the end (the light vertices come first, at 0)."""
+    ve = kmax * _V  # y0 .. y_{kmax-1}
+    tl = ve + (kmax + 1) * _V  # z0 .. z_kmax
+    te = tl + (kmax + 1) * kmax * _ROW
+    work = te + (kmax + 1) * (kmax + 1) * _ROW
+    return ve, tl, te, work, work + _WORK * _ROW
+
+
 def scratch_size(kmax: int) -> int:
     """Length of the float64 scratch :func:`connect` needs for ``kmax``: the rows of a
     block's eye and light vertices, of its E and L sums and of its work."""
-    return _ROW * (_F * (2 * kmax + 1) + (kmax + 1) * (2 * kmax + 1) + _WORK)
+    return _scratch_layout.py_func(kmax)[-1]
 
 
 @jit
@@ -154,14 +165,9 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     cam = camera_tuple(cam_array)
     nL_max = kmax  # light vertices y0 .. y_{kmax-1}
     nE_max = kmax + 1  # eye vertices z0 .. z_kmax
-    VL = scratch[:nL_max * _V]
-    VE = scratch[nL_max * _V:(nL_max + nE_max) * _V]
-    at = (nL_max + nE_max) * _V
-    TL = scratch[at:at + (kmax + 1) * nL_max * _ROW]
-    at += (kmax + 1) * nL_max * _ROW
-    TE = scratch[at:at + (kmax + 1) * nE_max * _ROW]
-    at += (kmax + 1) * nE_max * _ROW
-    work = scratch[at:at + _WORK * _ROW]
+    ve, tl, te, wk, end = _scratch_layout(kmax)
+    VL, VE, TL, TE, work = (scratch[:ve], scratch[ve:tl], scratch[tl:te], scratch[te:wk],
+                            scratch[wk:end])
     mis = heuristic != 2
     power = heuristic == 1
     # the vertices the subpaths have room for (fewer when strategies are switched off)
@@ -302,33 +308,34 @@ def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
     """E_{k,v} into ``TE`` and L_{k,a} into ``TL``, row by row, for the first ``nE``
     eye and ``nL`` light vertices (the module docstring: the walk of Veach's eq. 10.9 from
     the connection outwards, summed from the start); two work rows hold the sums."""
-    nE_max = kmax + 1
-    nL_max = kmax
     acc_a = work[_ACC * _ROW:(_ACC + 1) * _ROW]  # S_{v-1}
     acc_b = work[(_ACC + 1) * _ROW:(_ACC + 2) * _ROW]  # S_{v-2}
     for k in range(1, kmax + 1):
-        # eye side: strategies (k - v, v + 1) connect at z_v, v = 1 .. k
-        for c in range(n):
-            acc_a[c] = 0.0
-            acc_b[c] = 0.0
-        for v in range(1, min(k + 1, nE)):
-            on1 = enabled[k + 1 - v, v]
-            on2 = v >= 2 and enabled[k + 2 - v, v - 1]
-            _side_row(VE[v * _V:(v + 1) * _V], VE[(v - 1) * _V:v * _V],
-                      VE[max(v - 2, 0) * _V:(max(v - 2, 0) + 1) * _V], v >= 2, v >= 3, on1,
-                      on2, power, acc_a, acc_b,
-                      TE[(k * nE_max + v) * _ROW:(k * nE_max + v + 1) * _ROW], n)
+        # eye side: strategies (k - v, v + 1) connect at z_v, v = 1 .. k (z0 connects
+        # nowhere), so enabled[s, t] is the eye side's on[t, s]
+        _side_sums(k, enabled.T, 1, nE, kmax + 1, VE, TE, power, acc_a, acc_b, n)
         # light side: strategies (a + 1, k - a) connect at y_a, a = 0 .. k - 1
-        for c in range(n):
-            acc_a[c] = 0.0
-            acc_b[c] = 0.0
-        for a in range(min(k, nL)):
-            on1 = enabled[a, k + 1 - a]
-            on2 = a >= 1 and enabled[a - 1, k + 2 - a]
-            _side_row(VL[a * _V:(a + 1) * _V], VL[max(a - 1, 0) * _V:(max(a - 1, 0) + 1) * _V],
-                      VL[max(a - 2, 0) * _V:(max(a - 2, 0) + 1) * _V], a >= 1, a >= 2, on1,
-                      on2, power, acc_a, acc_b,
-                      TL[(k * nL_max + a) * _ROW:(k * nL_max + a + 1) * _ROW], n)
+        _side_sums(k, enabled, 0, nL, kmax, VL, TL, power, acc_a, acc_b, n)
+
+
+@jit
+def _side_sums(k, on, first, count, n_max, V, T, power, acc_a, acc_b, n):
+    """One side's sums for the strategies of length ``k`` connecting at its vertices
+    ``j = first ..`` (of the ``count`` it has rows for; ``T`` holds ``n_max`` rows a
+    length): ``on[m, k + 1 - m]`` is whether the strategy of length ``k`` that takes
+    ``m`` vertices from this side is enabled (``enabled`` for the light side, its
+    transpose for the eye side)."""
+    for c in range(n):
+        acc_a[c] = 0.0
+        acc_b[c] = 0.0
+    for j in range(first, min(k + first, count)):
+        has1, has2 = j >= first + 1, j >= first + 2
+        on1 = on[j, k + 1 - j]
+        on2 = has1 and on[j - 1, k + 2 - j]
+        _side_row(V[j * _V:(j + 1) * _V], V[max(j - 1, 0) * _V:(max(j - 1, 0) + 1) * _V],
+                  V[max(j - 2, 0) * _V:(max(j - 2, 0) + 1) * _V], has1, has2, on1, on2,
+                  power, acc_a, acc_b, T[(k * n_max + j) * _ROW:(k * n_max + j + 1) * _ROW],
+                  n)
 
 
 @jit
