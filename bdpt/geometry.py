@@ -1,11 +1,11 @@
-"""Ray queries: triangles through Embree (embreex), analytic spheres through Numba.
+"""Ray queries: triangles through Embree, analytic spheres through Numba.
 
 :class:`Geometry` compiles a :class:`~bdpt.scene.Scene` into flat arrays (a
 :data:`SceneArrays` named tuple the kernels read) and one Embree scene holding every
-triangle. Closest-hit and occlusion queries run in large batches; embreex's ``run()``
-traces its rays one at a time without the GIL, so two Python threads over halves of a
-batch use two cores. Spheres are intersected exactly in float64, so a glass ball and a
-lamp bulb are true spheres.
+triangle (:mod:`bdpt.embree`: the Embree embreex ships, queried as embreex's ``run()``
+queries it). Closest-hit and occlusion queries run in large batches, one ray at a time
+without the GIL, so threads tracing chunks of a batch use as many cores. Spheres are
+intersected exactly in float64, so a glass ball and a lamp bulb are true spheres.
 
 Embree has no ray ``tnear`` here, so every ray leaving a surface starts from a point moved
 ``eps`` along the normal to the side it leaves towards (:func:`offset_origin`);
@@ -27,9 +27,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from . import embree
 from ._jit import jit
 from ._vec import dot, madd, normalize, scale, sub
 from .bsdf import DIELECTRIC, MATERIAL_TYPES
+from .embree import TriangleScene
 from .lights import build_lights
 from .scene import Scene, SceneError
 
@@ -108,7 +110,7 @@ def run_chunks(fn, n: int, threads: int, chunk: int, first=None):
     wall), so equal halves of a batch keep one thread waiting for the other; several
     chunks per thread, taken in turn, even that out, and smaller ones at the end leave
     less to wait for. ``fn`` must release the GIL for its
-    work (Numba ``nogil`` kernels and embreex do). Should the calling thread be interrupted
+    work (Numba ``nogil`` kernels do). Should the calling thread be interrupted
     (Ctrl-C), no further chunk starts and the other threads' chunks finish before the
     exception goes on.
     """
@@ -162,8 +164,6 @@ class Geometry:
     """
 
     def __init__(self, scene: Scene, *, threads: int | None = None) -> None:
-        from embreex import mesh_construction, rtcore_scene
-
         scene.validate()
         self.source = scene.source
         self.threads = default_threads() if threads is None else int(threads)
@@ -242,37 +242,53 @@ class Geometry:
         self.n_spheres = int(sph_r.size)
         self.n_lights = int(lights[1].size)
 
-        self._embree = None
-        if F.shape[0]:
-            self._embree = rtcore_scene.EmbreeScene(robust=True)
-            self._mesh = mesh_construction.TriangleMesh(
-                self._embree, V.astype(np.float32), F.astype(np.int32))
-            # commit now, single-threaded: run() commits lazily, which must not race
-            self._embree.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+        # the triangles as Embree takes them, and their scene (none without triangles)
+        self._triangles = (V.astype(np.float32), F.astype(np.uint32))
+        self._scene = TriangleScene(*self._triangles) if F.shape[0] else None
+        #: The Embree scene for the kernels' queries (:mod:`bdpt.embree`); 0 for none.
+        self.embree_scene = self._scene.handle if self._scene is not None else 0
+        self._embreex = None
 
-    # ---- batched Embree queries (float32 in, as embreex wants) --------------------------
+    def embreex_scene(self):
+        """embreex's own scene of the same triangles (its ``run()`` is the reference the
+        kernels' queries are checked and timed against), built on first use; None
+        without triangles."""
+        if self._embreex is None and self.n_triangles:
+            from embreex import mesh_construction, rtcore_scene
+
+            emb = rtcore_scene.EmbreeScene(robust=True)
+            V, F = self._triangles
+            mesh = mesh_construction.TriangleMesh(emb, V, F.astype(np.int32))
+            # commit now, single-threaded: run() commits lazily, which must not race
+            emb.run(np.zeros((1, 3), np.float32), np.ones((1, 3), np.float32))
+            self._embreex = (emb, mesh)
+        return None if self._embreex is None else self._embreex[0]
+
+    # ---- batched Embree queries (float32 in, as Embree wants) ---------------------------
     def trace_hits(self, o32, d32, tfar32):
-        """Closest triangle hits of rays traced on the calling thread (the renderer's
-        query; its parts run on several threads at once).
+        """Closest triangle hits of rays traced on the calling thread (what the renderer's
+        kernels do in place, :func:`bdpt.embree.intersect`; thread-safe).
 
         ``tfar32`` must hold :data:`EMBREEX_TFAR`, embreex's own start value, so the
-        answers are those of a call without it; embreex writes the hit distances into it
-        in place, so nothing is allocated or copied for them. Returns ``(tfar32, prim, u,
-        v)`` as embreex gives them: prim -1 for a miss, whose tfar stays the start value.
+        answers are those of embreex's ``run()`` without distances; the hit distances
+        are written into it in place. Returns ``(tfar32, prim, u, v)``: prim -1 for a
+        miss, whose tfar stays the start value.
         """
-        if self._embree is None:
-            n = o32.shape[0]
-            return tfar32, np.full(n, -1, np.int32), np.zeros(n, np.float32), \
-                np.zeros(n, np.float32)
-        r = self._embree.run(o32, d32, dists=tfar32, output=1)
-        return tfar32, r["primID"], r["u"], r["v"]
+        n = o32.shape[0]
+        prim = np.empty(n, np.int32)
+        u = np.zeros(n, np.float32)
+        v = np.zeros(n, np.float32)
+        embree.intersect(self.embree_scene, o32, d32, tfar32, prim, u, v, n,
+                         embree.ray_buffer())
+        return tfar32, prim, u, v
 
     def trace_occluded(self, o32, d32, tfar32):
         """Occlusion of rays traced on the calling thread: int32, >= 0 where a triangle
-        blocks the ray before ``tfar32`` (which embreex only reads)."""
-        if self._embree is None:
-            return np.full(o32.shape[0], -1, np.int32)
-        return self._embree.run(o32, d32, dists=tfar32, query="OCCLUDED")
+        blocks the ray before ``tfar32`` (:func:`bdpt.embree.occluded`)."""
+        n = o32.shape[0]
+        blocked = np.empty(n, np.int32)
+        embree.occluded(self.embree_scene, o32, d32, tfar32, blocked, n, embree.ray_buffer())
+        return blocked
 
     def embree_intersect(self, o32, d32):
         """Closest triangle hits: ``(tfar, prim, u, v)``; prim -1 and tfar inf for misses."""

@@ -25,6 +25,7 @@ import numpy as np
 import lowdisc
 from lowdisc._validate import check_output_size
 
+from . import embree
 from ._jit import bind
 from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, resolve, scratch_size, slot_count
@@ -33,6 +34,7 @@ from .film import Film, save_image
 from .geometry import Geometry, chunk_workers, default_threads, run_chunks
 from .scene import Scene, load_scene
 from .subpaths import allocate, start, step
+from .wavefront import trace_chunk
 
 __all__ = ["RenderResult", "render"]
 
@@ -49,8 +51,8 @@ _MAX_BATCH = 1 << 15
 #: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`),
 #: the tracer's buffers for them (``_Tracer._chunk_buffers``) and the connections' scratch
 #: (:func:`bdpt.connect.scratch_size`).
-_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "rays",
-                               "scratch"])
+_Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "blocked", "rays",
+                               "hits", "scratch", "rh"])
 
 
 @dataclasses.dataclass
@@ -147,10 +149,16 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, thre
     # a chunk in flight holds an eye subpath of kmax + 1 vertices, a light subpath of kmax
     # and the buffers for its rays, and its thread the connections' scratch
     chunk_bytes = chunk_workers(n, threads, c) * (
-        c * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)) + 8 * scratch_size(kmax))
+        c * _chunk_sample_bytes(kmax + 1, kmax, slot_count(kmax)) + _store_fixed_bytes(kmax))
     check_output_size(n * _batch_bytes(kmax) + chunk_bytes, itemsize=1,
                       what="path storage (bytes)",
                       hint=f"lower kmax (here {kmax}) or batch_size (here {n})")
+
+
+def _store_fixed_bytes(kmax: int) -> int:
+    """Bytes of a chunk's storage that do not grow with the chunk: the connections'
+    scratch and the ray buffer of Embree's queries."""
+    return 8 * scratch_size(kmax) + embree.ray_buffer().nbytes
 
 
 def _batch_bytes(kmax: int) -> int:
@@ -377,9 +385,10 @@ class _Tracer:
 
     A batch is cut into chunks of ``chunk`` consecutive samples, and each thread takes
     the next chunk when done with one: a chunk's subpaths are walked depth by depth (one
-    Embree call per depth for its eye and light rays), then connected (one occlusion call)
-    and resolved into what each sample adds to the film, all on one thread, and no thread
-    waits for the other between depths. The subpaths, shadow rays (with what each
+    Embree query per depth for its eye and light rays), then connected (one occlusion
+    query) and resolved into what each sample adds to the film, all on one thread and in
+    one kernel call (:func:`~bdpt.wavefront.trace_chunk`), and no thread waits for the
+    other between depths. The subpaths, shadow rays (with what each
     decides), ray buffers and the connections' scratch a chunk needs are a chunk's worth
     of storage taken from a pool, one set per thread: they stay in that core's caches,
     and do not grow with the batch, which holds only each sample's sum for its own pixel
@@ -389,6 +398,13 @@ class _Tracer:
     contributions are added in the same order whatever the thread count) while the other
     threads trace: the batches' results alternate between two sets of storage.
     """
+
+    #: Drive a chunk's steps from Python instead, each Embree query through
+    #: :meth:`Geometry.trace_hits <bdpt.geometry.Geometry.trace_hits>` and
+    #: :meth:`~bdpt.geometry.Geometry.trace_occluded`: the same image bit for bit, the
+    #: reference the one-call chunks are tested against, and how the renderer's benchmark
+    #: records its rays.
+    stepwise = False
 
     def __init__(self, geo, cam, sampler, kmax, enabled, heuristic, threads, batch,
                  chunk=_CHUNK):
@@ -439,8 +455,12 @@ class _Tracer:
                         np.zeros((chunk * S, 3))),
             "shadow": (np.zeros((chunk * S, 3), np.float32),
                        np.zeros((chunk * S, 3), np.float32), np.zeros(chunk * S, np.float32)),
+            "blocked": np.zeros(chunk * S, np.int32),  # Embree's answer for each
             "rays": (np.zeros(2 * chunk, np.int64), np.zeros((2 * chunk, 3), np.float32),
                      np.zeros((2 * chunk, 3), np.float32), np.zeros(2 * chunk, np.float32)),
+            # Embree's closest hits of those rays: triangle and barycentrics
+            "hits": (np.zeros(2 * chunk, np.int32), np.zeros(2 * chunk, np.float32),
+                     np.zeros(2 * chunk, np.float32)),
         }
 
     def _store(self, n):
@@ -448,7 +468,7 @@ class _Tracer:
         E, ER = allocate(n, self.max_eye)
         L, LR = allocate(n, max(self.max_light, 1))
         return _Store(E, ER, L, LR, **self._chunk_buffers(n, self.slots),
-                      scratch=np.zeros(scratch_size(self.kmax)))
+                      scratch=np.zeros(scratch_size(self.kmax)), rh=embree.ray_buffer())
 
     def trace(self, ids, P, next_ids=None, before=None):
         """Trace samples ``ids`` (pass-major: pixel = id % P, pass = id // P); returns
@@ -471,9 +491,16 @@ class _Tracer:
             # the chunk's rows of the batch arrays, traced in a store of its own
             store = self._free.get()
             try:
-                return (self._walk(store, pixel[lo:hi], u[lo:hi])
-                        + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
-                                        splat_to[lo:hi], bad[lo:hi]))
+                if self.stepwise:
+                    return (self._walk(store, pixel[lo:hi], u[lo:hi])
+                            + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
+                                            splat_to[lo:hi], bad[lo:hi]))
+                return self._bound(
+                    trace_chunk, self.G, self.geo.embree_scene, self.cam.array, self.kmax,
+                    self.enabled, self.heuristic, pixel[lo:hi], u[lo:hi], hi - lo, store.E,
+                    store.ER, store.L, store.LR, self.max_eye, self.max_light, store.rays,
+                    store.hits, store.shadow, store.pending, store.blocked, store.scratch,
+                    store.rh, own[lo:hi], splat[lo:hi], splat_to[lo:hi], bad[lo:hi])
             finally:
                 self._free.put(store)
 

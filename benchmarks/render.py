@@ -2,13 +2,16 @@
 second, and equal-time RMSE against Mitsuba 3's path tracer on ``glass_sphere``.
 
 Throughput. A render is repeated with every Embree query recorded (the same seed gives
-the same rays); the recorded rays are then traced again by embreex alone, in calls of
-2048 rays on as many threads as the renderer used, each thread taking the next call when
-done with one — the ceiling the renderer could reach if everything but ray casting were
-free (and the same ceiling however the renderer cuts its calls). The ratio of the
-renderer's rays per second to that ceiling is the share of the renderer's time spent in
-Embree. Samples per second count one eye and one light subpath with all their connections
-per sample.
+the same rays; the recording render drives its steps from Python, which gives the same
+image bit for bit, so that each query passes through Python); the recorded rays are then
+traced again by embreex's ``run()`` alone, in calls of 2048 rays on as many threads as
+the renderer used, each thread taking the next call when done with one — the ceiling the
+renderer could reach if everything but ray casting were free (and the same ceiling
+however the renderer cuts its calls). The ratio of the renderer's rays per second to that
+ceiling is the issue's target. The renderer makes its queries from its kernels
+(:mod:`bdpt.embree`), with less overhead a ray than ``run()``; the same rays traced by
+those queries alone are a second, higher ceiling, reported beside the first. Samples per
+second count one eye and one light subpath with all their connections per sample.
 
 Quality. A master image (BDPT, many samples, as independent replications so its own
 per-pixel variance is known) is the reference; each renderer gets the same wall-clock
@@ -33,13 +36,17 @@ import os
 import platform
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 
 import bdpt
-from bdpt.geometry import Geometry, default_threads, run_chunks
+from bdpt import embree
+from bdpt._jit import bind
+from bdpt.geometry import EMBREEX_TFAR, Geometry, default_threads, run_chunks
+from bdpt.render import _Tracer
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import result_path  # noqa: E402
@@ -47,16 +54,15 @@ from _common import result_path  # noqa: E402
 # ---- throughput ------------------------------------------------------------------------------
 
 class _Recorder:
-    """Records every Embree query of the renderer and the CPU time of the query itself
-    (a benchmark-only wrapper); the renderer's threads call it concurrently, and
-    ``list.append`` is atomic."""
+    """Records every Embree query of the renderer (a benchmark-only wrapper); the
+    renderer's threads call it concurrently, and ``list.append`` is atomic."""
 
     def __init__(self):
         self.calls = []
-        self.cpu = []
 
     def __enter__(self):
         self._orig = (Geometry.trace_hits, Geometry.trace_occluded)
+        _Tracer.stepwise = True  # every query through the methods recorded here
         rec = self
 
         def recording(kind, query):
@@ -64,10 +70,7 @@ class _Recorder:
                 # closest-hit queries start from EMBREEX_TFAR: only occlusion distances vary
                 rec.calls.append((kind, o32.copy(), d32.copy(),
                                   t32.copy() if kind == "occluded" else None))
-                c0 = time.thread_time()
-                out = query(geo, o32, d32, t32)
-                rec.cpu.append(time.thread_time() - c0)
-                return out
+                return query(geo, o32, d32, t32)
             return recorded
 
         Geometry.trace_hits = recording("intersect", self._orig[0])
@@ -76,19 +79,29 @@ class _Recorder:
 
     def __exit__(self, *exc):
         Geometry.trace_hits, Geometry.trace_occluded = self._orig
+        _Tracer.stepwise = False
 
 
 ROUNDS = 8  # alternating runs of the renderer and of raw embreex, the best of each kept
 _RAW_CALL = 2048  # rays per embreex call of the ceiling: large enough, cache-friendly
 
 
-def _raw_embree(geo, calls, threads):
-    """Trace the recorded rays with embreex's run() alone: each kind's rays in recording
-    order, in calls of ``_RAW_CALL`` rays, on ``threads`` threads that each take the next
-    call when done with one (however the renderer happened to cut its calls, so the
-    ceiling is the same for every version of it). Returns ``(rays, wall seconds, CPU
+def _query_buffers():
+    """Answers of one call of the kernels' queries: tfar, prim, u, v and a ray buffer."""
+    return (np.full(_RAW_CALL, EMBREEX_TFAR, np.float32), np.zeros(_RAW_CALL, np.int32),
+            np.zeros(_RAW_CALL, np.float32), np.zeros(_RAW_CALL, np.float32),
+            embree.ray_buffer())
+
+
+def _raw_embree(geo, calls, threads, *, embreex=True):
+    """Trace the recorded rays with embreex's run() alone (or, ``embreex=False``, with the
+    queries the renderer's kernels make, :func:`bdpt.embree.intersect` and
+    :func:`~bdpt.embree.occluded`, into buffers allocated beforehand): each kind's rays in
+    recording order, in calls of ``_RAW_CALL`` rays, on ``threads`` threads that each take
+    the next call when done with one (however the renderer happened to cut its calls, so
+    the ceiling is the same for every version of it). Returns ``(rays, wall seconds, CPU
     seconds)``."""
-    emb = geo._embree
+    emb = geo.embreex_scene()
     work_list = []
     for kind in ("intersect", "occluded"):
         mine = [c for c in calls if c[0] == kind]
@@ -99,13 +112,31 @@ def _raw_embree(geo, calls, threads):
         work_list += [(kind, o[a:a + _RAW_CALL], d[a:a + _RAW_CALL],
                        None if t is None else t[a:a + _RAW_CALL])
                       for a in range(0, o.shape[0], _RAW_CALL)]
+    if not embreex:
+        w = work_list[0]
+        buffers = _query_buffers()
+        hits = bind(embree.intersect, geo.embree_scene, w[1], w[2], *buffers[:4], _RAW_CALL,
+                    buffers[4])
+        blocks = bind(embree.occluded, geo.embree_scene, w[1], w[2], buffers[0], buffers[1],
+                      _RAW_CALL, buffers[4])
+        own = threading.local()  # each thread's answers go to buffers of its own
 
     def trace(lo, hi):  # one call: run_chunks hands out work items one at a time
         kind, o, d, t = work_list[lo]
+        if embreex:
+            if kind == "intersect":
+                emb.run(o, d, output=1)
+            else:
+                emb.run(o, d, dists=t, query="OCCLUDED")
+            return
+        if not hasattr(own, "buffers"):
+            own.buffers = _query_buffers()
+        tf, prim, bu, bv, rh = own.buffers
         if kind == "intersect":
-            emb.run(o, d, output=1)
+            tf.fill(EMBREEX_TFAR)
+            hits(geo.embree_scene, o, d, tf, prim, bu, bv, o.shape[0], rh)
         else:
-            emb.run(o, d, dists=t, query="OCCLUDED")
+            blocks(geo.embree_scene, o, d, t, prim, o.shape[0], rh)
 
     rays = sum(c[1].shape[0] for c in calls)
     t0, c0 = time.perf_counter(), time.process_time()
@@ -127,8 +158,8 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
     with _Recorder() as rec:
         bdpt.render(scene, **kw)
     geo = Geometry(scene, threads=threads)
-    best = raw = None
-    cpu_render = cpu_raw = np.inf
+    best = raw = own = None
+    cpu_render = cpu_raw = cpu_own = np.inf
     for _ in range(rounds):
         c0 = time.process_time()
         r = bdpt.render(scene, **kw)
@@ -137,6 +168,9 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
         x = _raw_embree(geo, rec.calls, threads)
         cpu_raw = min(cpu_raw, x[2])
         raw = x if raw is None or x[1] < raw[1] else raw
+        x = _raw_embree(geo, rec.calls, threads, embreex=False)
+        cpu_own = min(cpu_own, x[2])
+        own = x if own is None or x[1] < own[1] else own
     raw_rays, raw_s = raw[0], raw[1]
     assert raw_rays - best.rays == 81, (raw_rays, best.rays)  # + the camera check's probes
     samples = width * height * spp
@@ -147,12 +181,13 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
         "rays_per_s": best.rays / best.seconds, "raw_rays_per_s": raw_rays / raw_s,
         "ratio": (best.rays / best.seconds) / (raw_rays / raw_s),
         "cpu_ratio": cpu_raw / cpu_render,
+        "own_rays_per_s": own[0] / own[1],
+        "own_ratio": (best.rays / best.seconds) / (own[0] / own[1]),
+        "own_cpu_ratio": cpu_own / cpu_render,
         "samples_per_s": samples / best.seconds,
         "samples_per_s_per_core": samples / best.seconds / threads,
         "cpu_samples_per_s": samples / cpu_render,
         "rays_per_sample": best.rays / samples,
-        # Embree's CPU seconds inside the recorded render over a timed render's
-        "embree_cpu_share": sum(rec.cpu) / cpu_render,
     }
 
 
@@ -272,27 +307,31 @@ def report(tp, q, quick):
              f"{' --quick' if quick else ''}`.", "",
              "## Ray throughput: the renderer against raw embreex on the same rays", "",
              "| scene | size | spp | kmax | LT | threads | rays/sample | renderer Mrays/s "
-             "| raw embreex Mrays/s | ratio (target >= 0.50) | CPU-time ratio | Embree's share "
-             "of the renderer's CPU | k samples/s | k samples/s/core (target >= 80) "
+             "| raw embreex Mrays/s | ratio (target >= 0.50) | CPU-time ratio "
+             "| raw Embree, the renderer's queries, Mrays/s | ratio to it | CPU-time ratio "
+             "to it | k samples/s | k samples/s/core (target >= 80) "
              "| k samples per CPU-second |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in tp:
         lines.append(
             f"| {t['scene']} | {t['resolution']} | {t['spp']} | {t['kmax']} | "
             f"{'on' if t['light_tracing'] else 'off'} | {t['threads']} | "
             f"{t['rays_per_sample']:.1f} | {t['rays_per_s'] / 1e6:.2f} | "
             f"{t['raw_rays_per_s'] / 1e6:.2f} | {t['ratio']:.2f} | {t['cpu_ratio']:.2f} | "
-            f"{t['embree_cpu_share']:.0%} | "
+            f"{t['own_rays_per_s'] / 1e6:.2f} | {t['own_ratio']:.2f} | "
+            f"{t['own_cpu_ratio']:.2f} | "
             f"{t['samples_per_s'] / 1e3:.0f} | {t['samples_per_s_per_core'] / 1e3:.0f} | "
             f"{t['cpu_samples_per_s'] / 1e3:.0f} |")
     lines += ["", "Raw embreex traces the renderer's rays alone, in calls of 2048 rays on the "
               "same number of threads (each thread taking the next call). Wall-clock numbers "
               f"are the best of {ROUNDS} alternating runs of each; the CPU-time ratio (raw "
               "embreex's CPU seconds over the renderer's, same rays) and the samples per "
-              "CPU-second depend less on other work sharing the machine. Embree's share of "
-              "the renderer's CPU is the CPU time of the renderer's own Embree calls (in the "
-              "recorded render); it is above the CPU-time ratio by as much as Embree runs "
-              "slower among the renderer's kernels than alone. The k samples/s/core target is "
+              "CPU-second depend less on other work sharing the machine. The second ceiling "
+              "traces the same rays, in the same calls, with the queries the renderer's "
+              "kernels make (bdpt.embree: Embree's rtcIntersect1 and rtcOccluded1 called "
+              "from a kernel, as embreex's run() calls them from Cython); its ratio is the "
+              "share of the renderer's time spent in Embree itself, as if Embree ran as fast "
+              "among the renderer's kernels as alone. The k samples/s/core target is "
               "half of the 0.16 M samples/s/core the issue derives for kmax = 6 from 5-7 M "
               "Embree rays/s/thread.", "",
               "## Equal-time RMSE on glass_sphere: this BDPT against Mitsuba 3's path tracer",

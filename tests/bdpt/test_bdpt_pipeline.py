@@ -17,6 +17,7 @@ from bdpt.camera import Camera
 from bdpt.connect import BLOCK, connect, resolve, scratch_size, slot_count
 from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import start, step
+from bdpt.wavefront import trace_chunk
 
 RNG = np.random.default_rng(11)
 
@@ -76,21 +77,6 @@ def test_start_and_step_pack_the_rays_they_make_as_numpy_gathers_them():
         _check_packed(ne, m, store, 0, n)
         depths += 1
     assert depths >= tr.kmax  # the walks went the whole way
-
-
-def test_trace_hits_answers_as_embreex_without_distances():
-    geo = Geometry(bdpt.scenes.get("office"))
-    n = 5000
-    o = RNG.uniform(geo.bbox[0], geo.bbox[1], (n, 3)).astype(np.float32)
-    d = RNG.normal(size=(n, 3))
-    d = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(np.float32)
-    t32 = np.full(n, EMBREEX_TFAR, np.float32)
-    tfar, prim, u, v = geo.trace_hits(o, d, t32)
-    ref = geo._embree.run(o, d, output=1)
-    assert tfar is t32  # written in place: no copy
-    for got, key in ((tfar, "tfar"), (prim, "primID"), (u, "u"), (v, "v")):
-        np.testing.assert_array_equal(got, ref[key])
-    assert (prim >= 0).mean() > 0.5
 
 
 def test_connect_packs_shadow_rays_by_block_and_strategy_and_resolve_matches_numpy():
@@ -201,7 +187,7 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
     assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(kmax)
     assert sum(a.nbytes for a in stores) == 2 * (chunk * render_module._chunk_sample_bytes(
-        tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax))
+        tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax) + 80)  # + RTCRayHit
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
     # every array the tracer holds is counted (none missed in the lists above)
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
@@ -296,10 +282,12 @@ def test_a_render_on_two_threads_runs_under_the_workqueue_threading_layer():
     assert proc.stdout.split() == ["workqueue", "4", "0"]
 
 
-def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch):
+@pytest.mark.parametrize("stepwise", [False, True])
+def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch, stepwise):
     """A bound kernel does not check the types of its arguments (bdpt._jit.bind), so
     every call a tracer makes must pass the types of its first: checked here on renders
-    of every built-in scene, with and without light tracing, on two threads."""
+    of every built-in scene, with and without light tracing, on two threads, with the
+    chunks traced in one kernel call and step by step."""
     render_module = sys.modules["bdpt.render"]
     bound = render_module._Tracer._bound
     seen = {}
@@ -310,8 +298,30 @@ def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch
         return bound(tracer, kernel, *args)
 
     monkeypatch.setattr(render_module._Tracer, "_bound", checked)
+    monkeypatch.setattr(render_module._Tracer, "stepwise", stepwise)
     for name in bdpt.scenes.NAMES:
         for light_tracing in (False, True):
             bdpt.render(name, spp=2, width=16, height=12, kmax=3, threads=2, seed=1,
                         light_tracing=light_tracing, batch_size=150)
-    assert {k for _, k in seen} == {start, step, connect, resolve}
+    want = {start, step, connect, resolve} if stepwise else {trace_chunk}
+    assert {k for _, k in seen} == want
+
+
+@pytest.mark.parametrize("name", bdpt.scenes.NAMES)
+def test_a_chunk_in_one_kernel_call_is_the_chunk_step_by_step_bit_for_bit(monkeypatch, name):
+    """trace_chunk makes in one call the steps the tracer can also drive from Python, each
+    Embree query through Geometry's methods: the same image, rays and invalid count, with
+    and without light tracing, on two threads (batches of 2560 samples: two whole chunks
+    and two of quarter chunks, which end mid-pass, and a last batch of 2048)."""
+    render_module = sys.modules["bdpt.render"]
+    for light_tracing in (False, True):
+        kw = dict(spp=3, width=48, height=32, threads=2, seed=4, light_tracing=light_tracing,
+                  batch_size=2560)
+        out = []
+        for stepwise in (True, False):
+            monkeypatch.setattr(render_module._Tracer, "stepwise", stepwise)
+            out.append(bdpt.render(name, **kw))
+        a, b = out
+        np.testing.assert_array_equal(a.image, b.image)
+        assert (a.rays, a.invalid) == (b.rays, b.invalid)
+        assert a.image.sum() > 0
