@@ -2,10 +2,11 @@
 
 The render walks the W H spp samples in passes (pass j = sample j of every pixel), in
 batches of consecutive samples. For each batch: the sampler's coordinates
-(:mod:`bdpt.dimensions`); then, chunk by chunk on the render's threads, the eye and light
-subpaths depth by depth with one Embree call per depth (:mod:`bdpt.subpaths`) and every
-connection strategy with one occlusion query (:mod:`bdpt.connect`); and the accumulation
-into the film (:mod:`bdpt.film`). Every random decision is a coordinate of the sampler,
+(:mod:`bdpt.dimensions`); then, chunk by chunk on the render's threads and in one kernel
+call a chunk (:mod:`bdpt.wavefront`), the eye and light subpaths depth by depth with one
+Embree query per depth (:mod:`bdpt.subpaths`) and every connection strategy with one
+occlusion query (:mod:`bdpt.connect`); and the accumulation into the film
+(:mod:`bdpt.film`). Every random decision is a coordinate of the sampler,
 and every kernel computes a path from its own coordinates alone, so the same seed and
 settings give the same image bit for bit, whatever the thread count or batch size.
 """
@@ -49,8 +50,9 @@ _MIN_BATCH = 8 * _CHUNK
 _MAX_BATCH = 1 << 15
 
 #: Storage for tracing a chunk of samples: their subpaths (:func:`bdpt.subpaths.allocate`),
-#: the tracer's buffers for them (``_Tracer._chunk_buffers``) and the connections' scratch
-#: (:func:`bdpt.connect.scratch_size`).
+#: the tracer's buffers for them (``_Tracer._chunk_buffers``), the connections' scratch
+#: (:func:`bdpt.connect.scratch_size`) and the ray buffer of Embree's queries
+#: (:func:`bdpt.embree.ray_buffer`).
 _Store = namedtuple("_Store", ["E", "ER", "L", "LR", "pending", "shadow", "blocked", "rays",
                                "hits", "scratch", "rh"])
 
@@ -388,9 +390,9 @@ class _Tracer:
     Embree query per depth for its eye and light rays), then connected (one occlusion
     query) and resolved into what each sample adds to the film, all on one thread and in
     one kernel call (:func:`~bdpt.wavefront.trace_chunk`), and no thread waits for the
-    other between depths. The subpaths, shadow rays (with what each
-    decides), ray buffers and the connections' scratch a chunk needs are a chunk's worth
-    of storage taken from a pool, one set per thread: they stay in that core's caches,
+    other between depths. The subpaths, shadow rays (with what each decides), ray
+    buffers, Embree's answers and the connections' scratch a chunk needs are a chunk's
+    worth of storage taken from a pool, one set per thread: they stay in that core's caches,
     and do not grow with the batch, which holds only each sample's sum for its own pixel
     and its splats (and the sampler's coordinates). Every ray buffer is written in
     float32 by the kernels themselves. The calling thread also computes the sampler's
@@ -548,7 +550,7 @@ class _Tracer:
         """Call ``kernel`` through the compiled function for these argument types, bound
         on its first call (:func:`bdpt._jit.bind`): every later call of the tracer passes
         the same types, as its arguments are its own stores, slices of its own
-        contiguous arrays, embreex's answers and Python ints."""
+        contiguous arrays, Embree's answers and Python ints."""
         entry = self._entries.get(kernel)
         if entry is None:
             entry = self._entries[kernel] = bind(kernel, *args)
