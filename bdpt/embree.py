@@ -48,10 +48,13 @@ _FORMAT_FLOAT3 = 0x9003
 _SCENE_FLAG_ROBUST = 1 << 2
 
 # RTCRayHit as 32-bit words: the ray (origin, tnear, direction, time, tfar, mask, id,
-# flags), then the hit (geometric normal, u, v, primID, geomID, instID); an occlusion
-# query reads the ray part alone and sets tfar to -inf when something blocks it
+# flags), then the hit (geometric normal, u, v, primID, geomID, instID[levels], and
+# instPrimID[levels] in builds with instance arrays); an occlusion query reads the ray
+# part alone and sets tfar to -inf when something blocks it
 _TFAR, _MASK, _U, _V, _PRIM, _GEOM, _INST = 8, 9, 15, 16, 17, 18, 19
-_RAY_HIT_WORDS = 20
+# room for the hit's instance ids of up to 6 instance levels whatever the build: Embree
+# writes them on every hit, and a buffer sized for fewer would be written past
+_RAY_HIT_WORDS = 32
 _INVALID_ID = -1  # RTC_INVALID_GEOMETRY_ID, 0xFFFFFFFF, as an int32
 
 

@@ -69,7 +69,7 @@ def test_without_triangles_every_ray_misses_and_none_is_blocked():
 def test_the_ray_buffer_is_aligned_as_embree_requires():
     for _ in range(20):
         rh = embree.ray_buffer()
-        assert rh.ctypes.data % 16 == 0 and rh.dtype == np.float32 and rh.size == 20
+        assert rh.ctypes.data % 16 == 0 and rh.dtype == np.float32 and rh.size == 32
 
 
 @pytest.mark.parametrize(("vertices", "faces", "message"), [

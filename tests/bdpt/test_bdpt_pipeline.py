@@ -187,7 +187,7 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
     assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(kmax)
     assert sum(a.nbytes for a in stores) == 2 * (chunk * render_module._chunk_sample_bytes(
-        tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax) + 80)  # + RTCRayHit
+        tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax) + 128)  # + RTCRayHit
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
     # every array the tracer holds is counted (none missed in the lists above)
     owned = {id(a) for name, v in vars(tr).items() if name != "G"  # the scene's arrays
