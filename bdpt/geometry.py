@@ -31,7 +31,6 @@ from . import embree
 from ._jit import jit
 from ._vec import dot, madd, normalize, scale, sub
 from .bsdf import DIELECTRIC, MATERIAL_TYPES
-from .embree import TriangleScene
 from .lights import build_lights
 from .scene import Scene, SceneError
 
@@ -244,9 +243,10 @@ class Geometry:
 
         # the triangles as Embree takes them, and their scene (none without triangles)
         self._triangles = (V.astype(np.float32), F.astype(np.uint32))
-        self._scene = TriangleScene(*self._triangles) if F.shape[0] else None
-        #: The Embree scene for the kernels' queries (:mod:`bdpt.embree`); 0 for none.
-        self.embree_scene = self._scene.handle if self._scene is not None else 0
+        self._scene = embree.TriangleScene(*self._triangles) if F.shape[0] else None
+        #: The Embree scene's handle for the kernels' queries (:mod:`bdpt.embree`); 0 for
+        #: none.
+        self.embree_handle = self._scene.handle if self._scene is not None else 0
         self._embreex = None
 
     def embreex_scene(self):
@@ -278,7 +278,7 @@ class Geometry:
         prim = np.empty(n, np.int32)
         u = np.zeros(n, np.float32)
         v = np.zeros(n, np.float32)
-        embree.intersect(self.embree_scene, o32, d32, tfar32, prim, u, v, n,
+        embree.intersect(self.embree_handle, o32, d32, tfar32, prim, u, v, n,
                          embree.ray_buffer())
         return tfar32, prim, u, v
 
@@ -287,7 +287,8 @@ class Geometry:
         blocks the ray before ``tfar32`` (:func:`bdpt.embree.occluded`)."""
         n = o32.shape[0]
         blocked = np.empty(n, np.int32)
-        embree.occluded(self.embree_scene, o32, d32, tfar32, blocked, n, embree.ray_buffer())
+        embree.occluded(self.embree_handle, o32, d32, tfar32, blocked, n,
+                        embree.ray_buffer())
         return blocked
 
     def embree_intersect(self, o32, d32):

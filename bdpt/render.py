@@ -498,7 +498,7 @@ class _Tracer:
                             + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
                                             splat_to[lo:hi], bad[lo:hi]))
                 return self._bound(
-                    trace_chunk, self.G, self.geo.embree_scene, self.cam.array, self.kmax,
+                    trace_chunk, self.G, self.geo.embree_handle, self.cam.array, self.kmax,
                     self.enabled, self.heuristic, pixel[lo:hi], u[lo:hi], hi - lo, store.E,
                     store.ER, store.L, store.LR, self.max_eye, self.max_light, store.rays,
                     store.hits, store.shadow, store.pending, store.blocked, store.scratch,

@@ -29,11 +29,11 @@ def trace_chunk(G, scene, cam_array, kmax, enabled, heuristic, pixel, u, n, E, E
     splat, splat_to`` and its invalid contributions into ``bad``; returns the number of
     rays traced.
 
-    ``scene`` is the Embree scene (:attr:`bdpt.geometry.Geometry.embree_scene`); ``rays``
-    and ``hits`` hold a depth's rays and Embree's answers (up to one eye and one light ray
-    a sample), ``shadow``, ``pending`` and ``blocked`` the shadow rays (up to one a slot),
-    ``scratch`` the connections' scratch and ``rh`` the :func:`~bdpt.embree.ray_buffer`
-    of the calling thread.
+    ``scene`` is the Embree scene's handle (:attr:`bdpt.geometry.Geometry.embree_handle`);
+    ``rays`` and ``hits`` hold a depth's rays and Embree's answers (up to one eye and one
+    light ray a sample), ``shadow``, ``pending`` and ``blocked`` the shadow rays (up to one
+    a slot), ``scratch`` the connections' scratch and ``rh`` the
+    :func:`~bdpt.embree.ray_buffer` of the calling thread.
     """
     rows, o32, d32, tf32 = rays
     prim, bu, bv = hits

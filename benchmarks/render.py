@@ -10,7 +10,7 @@ renderer could reach if everything but ray casting were free (and the same ceili
 however the renderer cuts its calls). The ratio of the renderer's rays per second to that
 ceiling is the issue's target. The renderer makes its queries from its kernels
 (:mod:`bdpt.embree`), with less overhead a ray than ``run()``; the same rays traced by
-those queries alone are a second, higher ceiling, reported beside the first. Samples per
+those queries alone are a second ceiling, reported beside the first. Samples per
 second count one eye and one light subpath with all their connections per sample.
 
 Quality. A master image (BDPT, many samples, as independent replications so its own
@@ -115,9 +115,9 @@ def _raw_embree(geo, calls, threads, *, embreex=True):
     if not embreex:
         w = work_list[0]
         buffers = _query_buffers()
-        hits = bind(embree.intersect, geo.embree_scene, w[1], w[2], *buffers[:4], _RAW_CALL,
+        hits = bind(embree.intersect, geo.embree_handle, w[1], w[2], *buffers[:4], _RAW_CALL,
                     buffers[4])
-        blocks = bind(embree.occluded, geo.embree_scene, w[1], w[2], buffers[0], buffers[1],
+        blocks = bind(embree.occluded, geo.embree_handle, w[1], w[2], buffers[0], buffers[1],
                       _RAW_CALL, buffers[4])
         own = threading.local()  # each thread's answers go to buffers of its own
 
@@ -134,9 +134,9 @@ def _raw_embree(geo, calls, threads, *, embreex=True):
         tf, prim, bu, bv, rh = own.buffers
         if kind == "intersect":
             tf.fill(EMBREEX_TFAR)
-            hits(geo.embree_scene, o, d, tf, prim, bu, bv, o.shape[0], rh)
+            hits(geo.embree_handle, o, d, tf, prim, bu, bv, o.shape[0], rh)
         else:
-            blocks(geo.embree_scene, o, d, t, prim, o.shape[0], rh)
+            blocks(geo.embree_handle, o, d, t, prim, o.shape[0], rh)
 
     rays = sum(c[1].shape[0] for c in calls)
     t0, c0 = time.perf_counter(), time.process_time()

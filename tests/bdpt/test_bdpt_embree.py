@@ -58,7 +58,7 @@ def test_occlusion_is_embreex_run_on_segments(name):
 
 def test_without_triangles_every_ray_misses_and_none_is_blocked():
     geo = Geometry(sphere_furnace())
-    assert geo.embree_scene == 0 and geo.embreex_scene() is None
+    assert geo.embree_handle == 0 and geo.embreex_scene() is None
     o, d = _rays(geo, 10)
     t32 = np.full(10, EMBREEX_TFAR, np.float32)
     tfar, prim, _, _ = geo.trace_hits(o, d, t32)
