@@ -209,12 +209,15 @@ def intersect(scene, o32, d32, tfar32, prim, bu, bv, n, rh):
     place), ``prim`` (-1 for a miss) and the barycentrics ``bu``, ``bv``. ``scene`` is a
     :attr:`TriangleScene.handle` (0: no triangles, every ray misses); ``rh`` a
     :func:`ray_buffer`."""
+    if scene == 0:
+        for i in range(n):
+            prim[i] = -1
+            bu[i] = 0.0
+            bv[i] = 0.0
+        return
     w = rh.view(np.int32)
     address = rh.ctypes.data
     for i in range(n):
-        if scene == 0:
-            prim[i] = -1
-            continue
         _fill_ray(rh, w, o32, d32, tfar32, i)
         rh[_U] = 0.0  # a miss leaves the hit as it was: 0, as embreex gives it
         rh[_V] = 0.0
@@ -233,12 +236,12 @@ def occluded(scene, o32, d32, tfar32, blocked, n, rh):
     """Occlusion of rays ``0 .. n - 1`` before ``tfar32``, as embreex's ``run(...,
     query="OCCLUDED")`` gives it: ``blocked`` 0 where a triangle blocks the ray, -1
     where none does (``scene`` 0: none)."""
+    if scene == 0:
+        blocked[:n] = -1
+        return
     w = rh.view(np.int32)
     address = rh.ctypes.data
     for i in range(n):
-        if scene == 0:
-            blocked[i] = -1
-            continue
         _fill_ray(rh, w, o32, d32, tfar32, i)
         _rtc_occluded1(scene, address, 0)
         blocked[i] = 0 if rh[_TFAR] == -np.inf else -1

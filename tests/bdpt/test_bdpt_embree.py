@@ -61,8 +61,9 @@ def test_without_triangles_every_ray_misses_and_none_is_blocked():
     assert geo.embree_handle == 0 and geo.embreex_scene() is None
     o, d = _rays(geo, 10)
     t32 = np.full(10, EMBREEX_TFAR, np.float32)
-    tfar, prim, _, _ = geo.trace_hits(o, d, t32)
+    tfar, prim, u, v = geo.trace_hits(o, d, t32)
     assert np.all(prim == -1) and np.all(tfar == EMBREEX_TFAR)
+    assert not u.any() and not v.any()
     assert np.all(geo.trace_occluded(o, d, t32) == -1)
 
 
