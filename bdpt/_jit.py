@@ -4,14 +4,80 @@ The same options as lowdisc's (bdpt may not import lowdisc's private modules): k
 are cached on disk, use NumPy's error model (no Python exceptions from inside loops:
 inputs are validated before a kernel is called) and release the GIL, so the renderer
 runs one kernel on two halves of a batch from two Python threads.
+
+Numba checks a cached kernel against its own source file only, while a kernel's compiled
+code holds every kernel it calls, from other modules too: the renderer's one-call chunk
+(:func:`bdpt.wavefront.trace_chunk`) holds nearly all of them. So a bdpt kernel's cache
+is also stamped with a digest of all of bdpt's modules (:class:`_PackageStampLocator`),
+and an edit to any of them compiles the kernels again rather than running stale code.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
+from pathlib import Path
+
 import numba
 import numpy as np
+from numba.core.caching import CacheImpl
 
 __all__ = ["bind", "jit"]
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+@functools.cache
+def _package_digest(stamps) -> str:
+    """SHA-256 of the package's modules (``stamps``: their paths, mtimes and sizes, so
+    that an edit while the process runs is hashed anew)."""
+    h = hashlib.sha256()
+    for path, _, _ in stamps:
+        h.update(Path(path).name.encode())
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def package_stamp() -> str:
+    """The digest of bdpt's own modules (the top-level ones, where every kernel is)."""
+    files = sorted(_PACKAGE.glob("*.py"))
+    return _package_digest(tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size)
+                                 for f in files))
+
+
+class _PackageStampLocator:
+    """The cache locator Numba would pick for a bdpt kernel, with :func:`package_stamp`
+    added to the source file's own stamp (any other function: none, left to Numba)."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if Path(py_file).resolve().parent != _PACKAGE:
+            return None
+        for other in CacheImpl._locator_classes:
+            if other is not cls:
+                inner = other.from_function(py_func, py_file)
+                if inner is not None:
+                    return cls(inner)
+        return None
+
+    def ensure_cache_path(self):
+        return self._inner.ensure_cache_path()
+
+    def get_cache_path(self):
+        return self._inner.get_cache_path()
+
+    def get_source_stamp(self):
+        return self._inner.get_source_stamp(), package_stamp()
+
+    def get_disambiguator(self):
+        return self._inner.get_disambiguator()
+
+
+if _PackageStampLocator not in CacheImpl._locator_classes:
+    CacheImpl._locator_classes.insert(0, _PackageStampLocator)
 
 _OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
 

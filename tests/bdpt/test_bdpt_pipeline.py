@@ -265,6 +265,39 @@ def test_bind_keeps_a_binding_for_each_type_and_only_for_it():
     assert other is not first and other.__name__ == first.__name__
 
 
+def test_an_edit_to_a_called_kernel_compiles_its_callers_again(tmp_path):
+    """Numba checks a cached kernel against its own file alone; bdpt's kernels are also
+    stamped with a digest of the package, so a cached caller of an edited kernel in
+    another module is compiled again, not run with the old callee. Checked on a copy of
+    the package: offset_origin (geometry.py) calls madd (_vec.py), whose sign is flipped
+    between the second and third runs."""
+    import shutil
+    import subprocess
+
+    root = tmp_path / "src"
+    shutil.copytree(os.path.dirname(bdpt.__file__), root / "bdpt",
+                    ignore=shutil.ignore_patterns("__pycache__", "experiments", "scenes"))
+    (root / "bdpt" / "__init__.py").write_text("")  # the kernels' modules alone
+    code = ("from bdpt.geometry import offset_origin as f; "
+            "p = f(0.5, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 1.0)); "
+            "print(sum(f.stats.cache_hits.values()), p[2])")
+    env = {**os.environ, "PYTHONPATH": str(root), "NUMBA_CACHE_DIR": str(tmp_path / "nbc")}
+
+    def run():
+        proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                              text=True, timeout=600, cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr
+        return proc.stdout.split()
+
+    assert run() == ["0", "0.5"]  # compiled
+    assert run() == ["1", "0.5"]  # loaded from the cache
+    vec = root / "bdpt" / "_vec.py"
+    plus = "(a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2])"
+    assert vec.read_text().count(plus) == 1  # madd's body
+    vec.write_text(vec.read_text().replace(plus, plus.replace("+", "-")))
+    assert run() == ["0", "-0.5"]  # compiled again, with the edited madd
+
+
 def test_a_render_on_two_threads_runs_under_the_workqueue_threading_layer():
     """Numba's workqueue layer (the one always present) aborts the process when parallel
     kernels, such as the samplers', run on two threads at once: the renderer calls them
