@@ -40,9 +40,8 @@ def _package_digest(stamps) -> str:
 
 def package_stamp() -> str:
     """The digest of bdpt's own modules (the top-level ones, where every kernel is)."""
-    files = sorted(_PACKAGE.glob("*.py"))
-    return _package_digest(tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size)
-                                 for f in files))
+    stats = ((str(f), f.stat()) for f in sorted(_PACKAGE.glob("*.py")))
+    return _package_digest(tuple((f, st.st_mtime_ns, st.st_size) for f, st in stats))
 
 
 class _PackageStampLocator:

@@ -37,7 +37,8 @@ from numba.core import types
 
 from ._jit import jit
 
-__all__ = ["TriangleScene", "intersect", "library_path", "occluded", "ray_buffer"]
+__all__ = ["RAY_BUFFER_BYTES", "TriangleScene", "intersect", "library_path", "occluded",
+           "ray_buffer"]
 
 # Embree 4's enums (rtcore_buffer.h, rtcore_common.h, rtcore_geometry.h, rtcore_scene.h)
 _GEOMETRY_TYPE_TRIANGLE = 0
@@ -55,6 +56,8 @@ _TFAR, _MASK, _U, _V, _PRIM, _GEOM, _INST = 8, 9, 15, 16, 17, 18, 19
 # room for the hit's instance ids of up to 6 instance levels whatever the build: Embree
 # writes them on every hit, and a buffer sized for fewer would be written past
 _RAY_HIT_WORDS = 32
+#: Bytes of a :func:`ray_buffer`.
+RAY_BUFFER_BYTES = 4 * _RAY_HIT_WORDS
 _INVALID_ID = -1  # RTC_INVALID_GEOMETRY_ID, 0xFFFFFFFF, as an int32
 
 

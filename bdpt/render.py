@@ -160,7 +160,7 @@ def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, thre
 def _store_fixed_bytes(kmax: int) -> int:
     """Bytes of a chunk's storage that do not grow with the chunk: the connections'
     scratch and the ray buffer of Embree's queries."""
-    return 8 * scratch_size(kmax) + embree.ray_buffer().nbytes
+    return 8 * scratch_size(kmax) + embree.RAY_BUFFER_BYTES
 
 
 def _batch_bytes(kmax: int) -> int:
@@ -392,13 +392,13 @@ class _Tracer:
     one kernel call (:func:`~bdpt.wavefront.trace_chunk`), and no thread waits for the
     other between depths. The subpaths, shadow rays (with what each decides), ray
     buffers, Embree's answers and the connections' scratch a chunk needs are a chunk's
-    worth of storage taken from a pool, one set per thread: they stay in that core's caches,
-    and do not grow with the batch, which holds only each sample's sum for its own pixel
-    and its splats (and the sampler's coordinates). Every ray buffer is written in
-    float32 by the kernels themselves. The calling thread also computes the sampler's
-    coordinates of the next batch and adds the batch before to the film (serially, so that
-    contributions are added in the same order whatever the thread count) while the other
-    threads trace: the batches' results alternate between two sets of storage.
+    worth of storage taken from a pool, one set per thread: they stay in that core's
+    caches, and do not grow with the batch, which holds only each sample's sum for its
+    own pixel and its splats (and the sampler's coordinates). Every ray buffer is written
+    in float32 by the kernels themselves. The calling thread also computes the sampler's
+    coordinates of the next batch and adds the batch before to the film (serially, so
+    that contributions are added in the same order whatever the thread count) while the
+    other threads trace: the batches' results alternate between two sets of storage.
     """
 
     #: Drive a chunk's steps from Python instead, each Embree query through
@@ -481,11 +481,9 @@ class _Tracer:
         """
         n = ids.size
         ahead, self._ahead = self._ahead, None
-        if ahead is not None and np.array_equal(ahead[0], ids):
-            _, pixel, index, u = ahead
-        else:  # the first batch
-            index, pixel = np.divmod(ids, P)
-            u = self._samples(pixel, index)
+        if ahead is None or not np.array_equal(ahead[0], ids):  # the first batch
+            ahead = self._batch(ids, P)
+        _, pixel, index, u = ahead
         own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
 
@@ -510,13 +508,17 @@ class _Tracer:
             if before is not None:
                 before()
             if next_ids is not None:
-                index_next, pixel_next = np.divmod(next_ids, P)
-                self._ahead = (next_ids, pixel_next, index_next,
-                               self._samples(pixel_next, index_next))
+                self._ahead = self._batch(next_ids, P)
 
         self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=first))
         self.invalid += int(bad.sum())
         return own, splat, splat_to, pixel, index
+
+    def _batch(self, ids, P):
+        """``(ids, pixel, index, u)`` of samples ``ids``: their pixels and pass numbers
+        (one divmod) and the sampler's coordinates."""
+        index, pixel = np.divmod(ids, P)
+        return ids, pixel, index, self._samples(pixel, index)
 
     @staticmethod
     def accumulate(done, first_pass, buf):

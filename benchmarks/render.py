@@ -86,6 +86,36 @@ ROUNDS = 8  # alternating runs of the renderer and of raw embreex, the best of e
 _RAW_CALL = 2048  # rays per embreex call of the ceiling: large enough, cache-friendly
 
 
+def _work_list(calls):
+    """The recorded rays as the ceilings trace them: each kind's rays in recording order,
+    in calls of ``_RAW_CALL`` rays, ``(kind, o, d, tfar or None)`` each (however the
+    renderer happened to cut its calls, so the ceiling is the same for every version of
+    it)."""
+    work = []
+    for kind in ("intersect", "occluded"):
+        mine = [c for c in calls if c[0] == kind]
+        if not mine:
+            continue
+        o, d = (np.ascontiguousarray(np.concatenate([c[k] for c in mine])) for k in (1, 2))
+        t = np.concatenate([c[3] for c in mine]) if kind == "occluded" else None
+        work += [(kind, o[a:a + _RAW_CALL], d[a:a + _RAW_CALL],
+                  None if t is None else t[a:a + _RAW_CALL])
+                 for a in range(0, o.shape[0], _RAW_CALL)]
+    return work
+
+
+def _embreex_call(geo):
+    """One call of embreex's run() on a work item."""
+    emb = geo.embreex_scene()
+
+    def call(kind, o, d, t):
+        if kind == "intersect":
+            emb.run(o, d, output=1)
+        else:
+            emb.run(o, d, dists=t, query="OCCLUDED")
+    return call
+
+
 def _query_buffers():
     """Answers of one call of the kernels' queries: tfar, prim, u, v and a ray buffer."""
     return (np.full(_RAW_CALL, EMBREEX_TFAR, np.float32), np.zeros(_RAW_CALL, np.int32),
@@ -93,42 +123,17 @@ def _query_buffers():
             embree.ray_buffer())
 
 
-def _raw_embree(geo, calls, threads, *, embreex=True):
-    """Trace the recorded rays with embreex's run() alone (or, ``embreex=False``, with the
-    queries the renderer's kernels make, :func:`bdpt.embree.intersect` and
-    :func:`~bdpt.embree.occluded`, into buffers allocated beforehand): each kind's rays in
-    recording order, in calls of ``_RAW_CALL`` rays, on ``threads`` threads that each take
-    the next call when done with one (however the renderer happened to cut its calls, so
-    the ceiling is the same for every version of it). Returns ``(rays, wall seconds, CPU
-    seconds)``."""
-    emb = geo.embreex_scene()
-    work_list = []
-    for kind in ("intersect", "occluded"):
-        mine = [c for c in calls if c[0] == kind]
-        if not mine:
-            continue
-        o, d = (np.ascontiguousarray(np.concatenate([c[k] for c in mine])) for k in (1, 2))
-        t = np.concatenate([c[3] for c in mine]) if kind == "occluded" else None
-        work_list += [(kind, o[a:a + _RAW_CALL], d[a:a + _RAW_CALL],
-                       None if t is None else t[a:a + _RAW_CALL])
-                      for a in range(0, o.shape[0], _RAW_CALL)]
-    if not embreex:
-        w = work_list[0]
-        buffers = _query_buffers()
-        hits = bind(embree.intersect, geo.embree_handle, w[1], w[2], *buffers[:4], _RAW_CALL,
-                    buffers[4])
-        blocks = bind(embree.occluded, geo.embree_handle, w[1], w[2], buffers[0], buffers[1],
-                      _RAW_CALL, buffers[4])
-        own = threading.local()  # each thread's answers go to buffers of its own
+def _kernel_call(geo, item):
+    """One call of the queries the renderer's kernels make (:func:`bdpt.embree.intersect`,
+    :func:`~bdpt.embree.occluded`), bound beforehand on the types of a work item, into
+    buffers of the calling thread's own."""
+    _, o, d, _ = item
+    tf, prim, bu, bv, rh = _query_buffers()
+    hits = bind(embree.intersect, geo.embree_handle, o, d, tf, prim, bu, bv, _RAW_CALL, rh)
+    blocks = bind(embree.occluded, geo.embree_handle, o, d, tf, prim, _RAW_CALL, rh)
+    own = threading.local()
 
-    def trace(lo, hi):  # one call: run_chunks hands out work items one at a time
-        kind, o, d, t = work_list[lo]
-        if embreex:
-            if kind == "intersect":
-                emb.run(o, d, output=1)
-            else:
-                emb.run(o, d, dists=t, query="OCCLUDED")
-            return
+    def call(kind, o, d, t):
         if not hasattr(own, "buffers"):
             own.buffers = _query_buffers()
         tf, prim, bu, bv, rh = own.buffers
@@ -137,10 +142,22 @@ def _raw_embree(geo, calls, threads, *, embreex=True):
             hits(geo.embree_handle, o, d, tf, prim, bu, bv, o.shape[0], rh)
         else:
             blocks(geo.embree_handle, o, d, t, prim, o.shape[0], rh)
+    return call
 
-    rays = sum(c[1].shape[0] for c in calls)
+
+def _raw_embree(geo, work, threads, *, embreex=True):
+    """Trace the recorded rays (:func:`_work_list`) with embreex's run() alone (or,
+    ``embreex=False``, with the queries the renderer's kernels make), on ``threads``
+    threads that each take the next call when done with one. Returns ``(rays, wall
+    seconds, CPU seconds)``."""
+    call = _embreex_call(geo) if embreex else _kernel_call(geo, work[0])
+
+    def trace(lo, hi):  # one call: run_chunks hands out work items one at a time
+        call(*work[lo])
+
+    rays = sum(w[1].shape[0] for w in work)
     t0, c0 = time.perf_counter(), time.process_time()
-    run_chunks(trace, len(work_list), threads, 1)
+    run_chunks(trace, len(work), threads, 1)
     return rays, time.perf_counter() - t0, time.process_time() - c0
 
 
@@ -158,6 +175,7 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
     with _Recorder() as rec:
         bdpt.render(scene, **kw)
     geo = Geometry(scene, threads=threads)
+    work = _work_list(rec.calls)
     best = raw = own = None
     cpu_render = cpu_raw = cpu_own = np.inf
     for _ in range(rounds):
@@ -165,10 +183,10 @@ def throughput(name, *, width, height, spp, kmax=None, light_tracing=None, threa
         r = bdpt.render(scene, **kw)
         cpu_render = min(cpu_render, time.process_time() - c0)
         best = r if best is None or r.seconds < best.seconds else best
-        x = _raw_embree(geo, rec.calls, threads)
+        x = _raw_embree(geo, work, threads)
         cpu_raw = min(cpu_raw, x[2])
         raw = x if raw is None or x[1] < raw[1] else raw
-        x = _raw_embree(geo, rec.calls, threads, embreex=False)
+        x = _raw_embree(geo, work, threads, embreex=False)
         cpu_own = min(cpu_own, x[2])
         own = x if own is None or x[1] < own[1] else own
     raw_rays, raw_s = raw[0], raw[1]
