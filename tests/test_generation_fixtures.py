@@ -31,4 +31,4 @@ def test_bit_identical(name):
     got = np.asarray(fixtures.CASES[name]())
     want = STORED[name]
     assert got.dtype == want.dtype and got.shape == want.shape
-    np.testing.assert_array_equal(got.view(np.uint8), want.view(np.uint8))
+    np.testing.assert_array_equal(np.ascontiguousarray(got).view(np.uint8), want.view(np.uint8))
