@@ -31,4 +31,6 @@ def test_bit_identical(name):
     got = np.asarray(fixtures.CASES[name]())
     want = STORED[name]
     assert got.dtype == want.dtype and got.shape == want.shape
-    np.testing.assert_array_equal(np.ascontiguousarray(got).view(np.uint8), want.view(np.uint8))
+    # compared as bytes: equal floats, and the same signed zeros and NaN payloads
+    as_bytes = [np.ascontiguousarray(a).view(np.uint8) for a in (got, want)]
+    np.testing.assert_array_equal(*as_bytes)
