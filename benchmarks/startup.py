@@ -31,7 +31,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import textwrap
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -167,7 +166,9 @@ def _process_cases() -> list[Case]:
     lowdisc_cli = [str(Path(sys.executable).with_name("lowdisc"))]
     out = [Case("README's first Python block", "process", call=_readme_block(),
                 target=README_TARGET)]
-    for scene in ("glass_sphere", "office"):
+    from bdpt.scenes import NAMES as scenes
+
+    for scene in scenes:
         for sampler in ("mc", "rqmc-padded"):
             out.append(Case(f"bdpt render {scene} --sampler {sampler}", "process",
                             argv=(*bdpt, "render", scene, "--sampler", sampler, "--spp", "1",
