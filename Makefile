@@ -4,14 +4,20 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The peers the benchmarks measure against (QMCPy, Mitsuba 3): only `make bench` needs them.
+BENCH_STAMP := $(VENV)/.installed-bench
 
 .PHONY: demo test bench docs lint clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
+
+$(BENCH_STAMP): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	touch $(BENCH_STAMP)
 
 demo: $(STAMP)
 	$(PY) -m lowdisc.demo --out results
@@ -21,7 +27,8 @@ test: $(STAMP)
 	$(PY) -m ruff check lowdisc bdpt benchmarks tests docs
 	$(PY) -m pytest -m "not slow" -q
 
-bench: $(STAMP)
+bench: $(BENCH_STAMP)
+	$(PY) benchmarks/startup.py
 	$(PY) benchmarks/generation.py
 	$(PY) benchmarks/rqmc.py
 	$(PY) benchmarks/discrepancy.py
