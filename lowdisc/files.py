@@ -1,0 +1,229 @@
+"""Writing files so that a failure loses nothing: the one writer every output goes through.
+
+A file is written to a temporary file in its target's folder, flushed and synced to disk,
+and only then renamed over the target (a rename within one folder is atomic on POSIX
+file systems). Whatever ends the write — a full disk, a file-size limit, an exception, a
+signal — the previous file is left untouched and the temporary file is removed; the
+error says in words what failed and names the path (:class:`OutputError`).
+
+Output paths are checked before any work starts (:func:`check_output_path`), with one rule
+for every command: missing folders are created, but only once the output is about to be
+written, so a run that fails on bad input leaves no empty folders; a path whose nearest
+existing folder is a file, or where no file can be created, is refused at once; the same
+path given for two outputs is refused (:func:`check_distinct`).
+
+Examples
+--------
+>>> import tempfile, pathlib
+>>> from lowdisc.files import atomic_write
+>>> target = pathlib.Path(tempfile.mkdtemp()) / "points.csv"
+>>> with atomic_write(target, "w") as f:
+...     _ = f.write("0.5,0.25\\n")
+>>> target.read_text()
+'0.5,0.25\\n'
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import secrets
+from collections.abc import Iterator
+from pathlib import Path
+
+__all__ = ["OutputError", "atomic_path", "atomic_write", "check_distinct", "check_output_path",
+           "write_bytes", "write_text"]
+
+#: What each errno means for a file being written, in words.
+_REASONS = {
+    errno.ENOSPC: "the disk is full",
+    errno.EDQUOT: "the disk quota is exceeded",
+    errno.EFBIG: "the file would exceed the size limit for files (ulimit -f)",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "permission denied",
+    errno.EROFS: "the file system is read-only",
+    errno.ENOTDIR: "a part of the path is a file, not a folder",
+    errno.EISDIR: "it is a folder",
+    errno.ENOENT: "the folder does not exist",
+    errno.ENAMETOOLONG: "the name is too long",
+}
+
+
+class OutputError(OSError):
+    """A file could not be written; the message names the path and says why in words.
+
+    ``errno`` is the underlying error's (None for a path refused before any write).
+    """
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+def _error(path, exc: OSError | None = None, reason: str | None = None) -> OutputError:
+    code = None if exc is None else exc.errno
+    why = reason or _REASONS.get(code) or (exc.strerror if exc else None) or str(exc)
+    return OutputError(code, f"cannot write {str(path)!r}: {why}")
+
+
+def _existing_ancestor(path: Path) -> Path:
+    """The nearest folder (or file) above ``path`` that exists."""
+    p = path.parent
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_output_path(path, *, name: str = "--out") -> Path:
+    """Check, before any work, that a file can be written at ``path``; return it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The output file. Folders missing above it are allowed (they are created when the
+        file is written).
+    name : str
+        What the path was given as (an option or argument name), for the message.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    OutputError
+        When ``path`` is a folder or another non-regular file, when the nearest existing
+        folder above it is a file, or when no file can be created there (read-only or
+        virtual file systems, permissions): the message names ``name`` and the path.
+    """
+    p = Path(os.fspath(path))
+    text = os.fspath(path)
+    if text.endswith(os.sep) or p.is_dir():
+        raise _error(p, reason=f"{name} names a folder; give a file name")
+    if p.exists() and not p.is_file():
+        raise _error(p, reason=f"{name} names an existing file that is not a regular file")
+    top = _existing_ancestor(p)
+    if not top.is_dir():
+        raise _error(p, reason=f"{str(top)!r} is a file, not a folder")
+    # The honest test: create (and remove) a file where the output will go, or where its
+    # missing folders will be created.
+    try:
+        probe = _create_temp(top, ".probe")
+    except OSError as exc:
+        # ENOENT in a folder that exists: a virtual file system (/proc) that takes no files
+        why = "it takes no new files" if exc.errno == errno.ENOENT else (
+            _REASONS.get(exc.errno) or exc.strerror)
+        raise _error(p, reason=f"no file can be created in {str(top)!r}: {why}") from None
+    os.unlink(probe)
+    return p
+
+
+def check_distinct(**paths) -> None:
+    """Refuse the same file given for two outputs (keywords: option name -> path or None).
+
+    >>> check_distinct(out="a.exr", stderr="b.exr")
+    >>> check_distinct(out="a.exr", stderr="./a.exr")
+    Traceback (most recent call last):
+    ...
+    ValueError: out ('a.exr') and stderr ('./a.exr') name the same file; give each output its
+    own path
+    """
+    seen: dict[Path, tuple[str, str]] = {}
+    for key, value in paths.items():
+        if value is None:
+            continue
+        resolved = Path(os.fspath(value)).resolve()
+        if resolved in seen:
+            other, given = seen[resolved]
+            raise ValueError(f"{other} ({given!r}) and {key} ({os.fspath(value)!r}) name the "
+                             f"same file; give each output its own path")
+        seen[resolved] = key, os.fspath(value)
+
+
+def _create_temp(folder: Path, suffix: str) -> str:
+    """A new empty file in ``folder`` (mode 0o666 less the umask, as ``open`` gives)."""
+    for _ in range(100):
+        tmp = folder / f".{secrets.token_hex(6)}.tmp{suffix}"
+        try:
+            fd = os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return str(tmp)
+    raise FileExistsError(errno.EEXIST, "no free temporary name", str(folder))
+
+
+def _sync(path: str) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _sync_folder(folder: Path) -> None:
+    """Make the rename itself durable (not every platform can open a folder)."""
+    with contextlib.suppress(OSError):
+        _sync(str(folder))
+
+
+@contextlib.contextmanager
+def atomic_path(path) -> Iterator[str]:
+    """A temporary path to write ``path``'s content to; renamed over ``path`` on success.
+
+    For writers that take a file name (image libraries, ``numpy.lib.format.open_memmap``):
+    the temporary name ends with ``path``'s own suffix, so a writer that picks the format
+    from it picks the same one. Missing folders are created first. On an exception (or
+    a signal's ``KeyboardInterrupt``) the temporary file is removed, the old ``path`` is
+    untouched, and an ``OSError`` becomes an :class:`OutputError` naming ``path``.
+    """
+    target = Path(os.fspath(path))
+    folder = target.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tmp = _create_temp(folder, target.suffix)
+    except OSError as exc:
+        raise _error(target, exc) from None
+    try:
+        yield tmp
+        _sync(tmp)
+        if target.exists():
+            os.chmod(tmp, target.stat().st_mode & 0o7777)
+        os.replace(tmp, target)
+    except BaseException as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(exc, OSError) and not isinstance(exc, OutputError):
+            raise _error(target, exc) from exc
+        raise
+    _sync_folder(folder)
+
+
+@contextlib.contextmanager
+def atomic_write(path, mode: str = "wb", *, encoding: str | None = None,
+                 newline: str | None = None):
+    """Open ``path`` for writing through :func:`atomic_path`: ``with atomic_write(p) as f``.
+
+    ``mode`` is ``"wb"`` or ``"w"`` (text: ``encoding`` defaults to UTF-8).
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb'; got {mode!r}")
+    if mode == "w" and encoding is None:
+        encoding = "utf-8"
+    with atomic_path(path) as tmp, open(tmp, mode, encoding=encoding, newline=newline) as f:
+        yield f
+        f.flush()
+
+
+def write_bytes(path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; return the path."""
+    with atomic_write(path, "wb") as f:
+        f.write(data)
+    return Path(path)
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
+    with atomic_write(path, "w") as f:
+        f.write(text)
+    return Path(path)
