@@ -14,6 +14,7 @@ Mistakes are reported as one line on standard error with exit status 2.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import inspect
 import json
 import secrets
@@ -24,6 +25,8 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+
+from .files import atomic_path, atomic_write, check_output_path
 
 __all__ = ["main", "METHODS", "SCRAMBLE_CHOICES", "RANDOMIZE_CHOICES"]
 
@@ -111,7 +114,9 @@ def _parser() -> argparse.ArgumentParser:
                           "deterministic constructions")
     pts.add_argument("--out", required=True, metavar="FILE",
                      help="output file: .npy (numpy) or .csv (comma-separated, one point "
-                          "per line); '-' writes CSV to standard output")
+                          "per line); '-' writes CSV to standard output. Missing folders "
+                          "are created once the points are ready; a failed write leaves "
+                          "any earlier FILE as it was")
 
     disc = sub.add_parser(
         "discrepancy", help="print discrepancies of a point set read from a file",
@@ -151,9 +156,7 @@ def _output_kind(out: str) -> str:
     suffix = Path(out).suffix.lower()
     if suffix not in (".npy", ".csv"):
         raise UsageError(f"--out must end in .npy or .csv (or be '-'); got {out!r}")
-    parent = Path(out).parent
-    if not parent.is_dir():
-        raise UsageError(f"the directory of --out does not exist: {str(parent)!r}")
+    check_output_path(out, name="--out")
     return suffix[1:]
 
 
@@ -287,7 +290,10 @@ class _Randomizer:
 
 
 def _check_disk(path: str, nbytes: int) -> None:
-    free = shutil.disk_usage(Path(path).parent).free
+    folder = Path(path).parent
+    while not folder.exists():  # missing folders are created when the file is written
+        folder = folder.parent
+    free = shutil.disk_usage(folder).free
     if nbytes > free:
         raise UsageError(f"the output needs {nbytes / 2**30:.1f} GiB but only "
                          f"{free / 2**30:.1f} GiB is free on the disk of {path!r}")
@@ -313,27 +319,26 @@ def _stream_halton(args, seed, randomize, kind: str) -> None:
     chunks = range(0, n, rows)
     if kind == "npy":
         _check_disk(args.out, n * d * 8)
-        out = np.lib.format.open_memmap(args.out, mode="w+", dtype=np.float64, shape=(n, d))
-        for i in chunks:
-            c = min(rows, n - i)
-            block = out[i:i + c]
-            lowdisc.halton(c, d, start=start + i, scramble=scramble, seed=seed, out=block)
-            if randomize.kind != "none":
-                block[...] = randomize(np.asarray(block))
-        out.flush()
-        del out
+        with atomic_path(args.out) as tmp:
+            out = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.float64, shape=(n, d))
+            for i in chunks:
+                c = min(rows, n - i)
+                block = out[i:i + c]
+                lowdisc.halton(c, d, start=start + i, scramble=scramble, seed=seed, out=block)
+                if randomize.kind != "none":
+                    block[...] = randomize(np.asarray(block))
+            out.flush()
+            del out, block
         return
     if kind == "csv":
         _check_disk(args.out, n * d * _CSV_BYTES_PER_VALUE)
-    handle = sys.stdout if kind == "stdout" else open(args.out, "w")  # noqa: SIM115
-    try:
+    with contextlib.ExitStack() as stack:
+        handle = sys.stdout if kind == "stdout" else stack.enter_context(
+            atomic_write(args.out, "w"))
         for i in chunks:
             c = min(rows, n - i)
             block = lowdisc.halton(c, d, start=start + i, scramble=scramble, seed=seed)
             _write_csv_rows(handle, randomize(block))
-    finally:
-        if handle is not sys.stdout:
-            handle.close()
 
 
 def _points(args) -> None:
@@ -361,9 +366,10 @@ def _points(args) -> None:
 
 def _write(x: np.ndarray, out: str, kind: str) -> None:
     if kind == "npy":
-        np.save(out, x)
+        with atomic_write(out) as handle:
+            np.save(handle, x)
     elif kind == "csv":
-        with open(out, "w") as handle:
+        with atomic_write(out, "w") as handle:
             _write_csv_rows(handle, x)
     else:
         _write_csv_rows(sys.stdout, x)

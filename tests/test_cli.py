@@ -125,7 +125,10 @@ USAGE_ERRORS = [
     (["points", "halton", "-n", 4, "-d", 0, "--out", "x.npy"], "-d must be at least 1"),
     (["points", "halton", "-n", 4, "-d", 20000, "--out", "x.npy"], "at most 10000"),
     (["points", "halton", "-n", 4, "-d", 2, "--out", "x.txt"], "must end in .npy or .csv"),
-    (["points", "halton", "-n", 4, "-d", 2, "--out", "no/such/dir/x.npy"], "does not exist"),
+    (["points", "halton", "-n", 4, "-d", 2, "--out", "bad.csv/x.npy"],
+     "'bad.csv' is a file, not a folder"),
+    (["points", "halton", "-n", 4, "-d", 2, "--out", "/proc/x.npy"],
+     "no file can be created in '/proc'"),
     (["points", "halton", "-n", 4, "-d", 2, "--scramble", "sobol", "--out", "x.npy"],
      "invalid choice"),
     (["points", "lattice", "-n", 8, "-d", 2, "--scramble", "owen", "--out", "x.npy"],
@@ -180,6 +183,18 @@ def test_mistakes_are_one_clean_line_with_status_2(files, capsys, argv, message)
     assert re.search(message, err), err
     assert "Traceback" not in err and out == ""
     assert not Path("x.npy").exists()
+
+
+@pytest.mark.parametrize("name", ["x.npy", "x.csv"])
+def test_missing_folders_are_created_with_the_points(tmp_path, capsys, name):
+    x = _points(tmp_path, capsys, "halton", "-n", 5, "-d", 2, name=f"a/b/{name}")
+    assert x.shape == (5, 2)
+
+
+def test_missing_folders_are_not_created_for_a_failed_run(tmp_path, capsys):
+    code, _, _ = _run(capsys, "points", "korobov", "-n", 8, "-d", 2, "--out",
+                      tmp_path / "a" / "x.npy")
+    assert code == 2 and not (tmp_path / "a").exists()
 
 
 def test_interrupt_is_status_130(capsys, monkeypatch):
