@@ -59,6 +59,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lowdisc.files import write_text
+
 from .bsdf import MATERIAL_TYPES
 
 __all__ = ["FORMAT", "VERSION", "Scene", "SceneError", "load_scene"]
@@ -538,11 +540,7 @@ class Scene:
         for e in doc["shapes"]:
             if e["type"] == "mesh":
                 e["file"] = Path(os.path.relpath(e["file"], path.parent.resolve())).as_posix()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(doc, indent=1) + "\n")
-        os.replace(tmp, path)
-        return path
+        return write_text(path, json.dumps(doc, indent=1) + "\n")
 
     @classmethod
     def from_dict(cls, doc: dict, *, source: str = "<dict>", base_dir=None) -> Scene:

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numba
 
+from lowdisc.files import write_text
+
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -66,5 +68,5 @@ def write_table(name: str, title: str, header: list[str], rows: list[list[str]],
         lines += ["", notes]
     text = "\n".join(lines) + "\n"
     print(text)
-    result_path(name, quick=quick).write_text(text)
+    write_text(result_path(name, quick=quick), text)
     return text

@@ -41,6 +41,7 @@ from lowdisc._jit import jit  # noqa: E402
 from lowdisc.discrepancy._exact import METRICS, single_sum  # noqa: E402
 from lowdisc.discrepancy._exact import squared as exact_squared  # noqa: E402
 from lowdisc.discrepancy._exact import squared_dyadic as exact_squared_dyadic  # noqa: E402
+from lowdisc.files import atomic_path  # noqa: E402
 
 SHARED = {"l2_star": "L2-star", "centered_l2": "CD", "wraparound_l2": "WD", "mixture_l2": "MD"}
 SQUARED = {"CD", "WD", "MD"}  # scipy returns these squared: ours = sqrt(scipy's)
@@ -282,7 +283,8 @@ def _plot(results, metrics, names, quick: bool) -> None:
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     path = result_path("discrepancy_quality", "png", quick=quick)
-    fig.savefig(path, dpi=120)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120)
     print(f"saved {path}")
 
 

@@ -47,6 +47,7 @@ from bdpt import embree
 from bdpt._jit import bind
 from bdpt.geometry import EMBREEX_TFAR, Geometry, default_threads, run_chunks
 from bdpt.render import _Tracer
+from lowdisc.files import write_text
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import result_path  # noqa: E402
@@ -400,10 +401,10 @@ def main(argv=None):
     q = None if args.throughput_only else quality(**qual, threads=threads)
     text = report(tp, q, args.quick)
     stem = "render-throughput" if args.throughput_only else "render"
-    result_path(stem, quick=args.quick).write_text(text)
+    write_text(result_path(stem, quick=args.quick), text)
     if q is not None:
-        result_path(stem, "json", quick=args.quick).write_text(
-            json.dumps({"throughput": tp, "quality": q}, indent=1))
+        write_text(result_path(stem, "json", quick=args.quick),
+                   json.dumps({"throughput": tp, "quality": q}, indent=1))
     sys.stdout.write(text)
 
 

@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 
 import lowdisc  # noqa: E402
 from lowdisc import discrepancy, samplers  # noqa: E402
+from lowdisc.files import atomic_path, write_text  # noqa: E402
 
 DOCS = Path(__file__).resolve().parent
 SEED = 2002  # the paper's year; any fixed seed makes the pictures reproducible
@@ -34,7 +35,8 @@ _METADATA = {"Software": None}  # no library versions in the files: reruns diff 
 
 
 def _save(fig, path: Path) -> str:
-    fig.savefig(path, dpi=80, bbox_inches="tight", metadata=_METADATA)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=80, bbox_inches="tight", metadata=_METADATA)
     plt.close(fig)
     return path.name
 
@@ -273,7 +275,7 @@ def write_page(page: Path, made: dict, paper: list[str]) -> None:
                "Copied from the experiment report (`bdpt reproduce`, see "
                "[light transport](theory/rendering.md)).", ""]
         md += [f"![{name}]({rel}/paper/{name})" for name in paper] + [""]
-    page.write_text("\n".join(md))
+    write_text(page, "\n".join(md))
 
 
 def main(argv=None) -> None:

@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import lowdisc  # noqa: E402
+from lowdisc.files import atomic_path, write_text  # noqa: E402
 
 N_POINTS = 233  # F_13, so the Fibonacci lattice has the same size as the others
 
@@ -49,7 +50,8 @@ def plot_projections(path: Path) -> None:
         ax.set_title(title, fontsize=9)
     fig.suptitle(f"{N_POINTS} points of each construction")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
 
 
@@ -114,7 +116,7 @@ def write_report(out: Path) -> Path:
     ]
     lines += [f"| {name} | {ns:.2f} |" for name, ns in timing_rows()]
     report = out / "report.md"
-    report.write_text("\n".join(lines) + "\n")
+    write_text(report, "\n".join(lines) + "\n")
     return report
 
 

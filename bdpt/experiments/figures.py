@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.ticker import NullLocator
 
+from lowdisc.files import atomic_path
+
 __all__ = ["tonemap", "convergence", "samples_needed_bars", "fibonacci", "image_row",
            "closeups", "estimate_honesty", "time_bars", "crop_regions", "hard_pixels"]
 
@@ -26,7 +28,8 @@ def _plt():
 
 
 def _save(fig, path):
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     _plt().close(fig)
     return path
 

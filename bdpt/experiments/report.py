@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lowdisc.files import atomic_write, write_text
+
 from . import figures
 from .analysis import cost_at, curves_from_records, fit_power_law, samples_needed
 from .grid import SCENE_SETTINGS
@@ -360,7 +362,7 @@ def write_report(setting, records, plan, masters, store, out, *, elapsed=None) -
     fig_masters = {s: masters[k] for s, k in plan.figure_master.items()}
     masters = {s: masters[k] for s, k in plan.grid_master.items()}
     a = analyse(records, masters)
-    with open(out / "results.csv", "w", newline="") as f:
+    with atomic_write(out / "results.csv", "w", newline="") as f:
         cols = ["scene", "variant", "n", "seed", "mse", "mse_raw", "master_noise",
                 "estimated_mse", "rays", "seconds", "cpu", "invalid", "mean_radiance", "key"]
         w = csv.DictWriter(f, fieldnames=cols, extrasaction="ignore")
@@ -431,5 +433,4 @@ def write_report(setting, records, plan, masters, store, out, *, elapsed=None) -
         md += _table_cost(a) + ["", "![time](fig-time.png)", ""]
     md += ["## Discussion", ""] + [p + "\n" for p in _discussion(a, setting)]
     path = out / "report.md"
-    path.write_text("\n".join(md) + "\n")
-    return path
+    return write_text(path, "\n".join(md) + "\n")

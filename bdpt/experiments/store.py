@@ -19,11 +19,12 @@ import hashlib
 import io
 import json
 import os
-import tempfile
 import warnings
 from pathlib import Path
 
 import numpy as np
+
+from lowdisc.files import write_bytes
 
 from .grid import Task, canonical_json
 
@@ -40,19 +41,6 @@ class CorruptRecordError(ValueError):
 
 def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
-
-
-def _atomic_write(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 class ResultStore:
@@ -97,7 +85,7 @@ class ResultStore:
             buf = io.BytesIO()
             np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
             data = buf.getvalue()
-            _atomic_write(arr_path, data)
+            write_bytes(arr_path, data)
             manifest = {"file": arr_path.name, "sha256": _sha256(data), "names": sorted(arrays)}
         record = {
             "key": task.key,
@@ -108,7 +96,7 @@ class ResultStore:
             "arrays": manifest,
         }
         record["checksum"] = _sha256(canonical_json(record).encode())
-        _atomic_write(rec_path, (json.dumps(record, sort_keys=True, indent=1) + "\n").encode())
+        write_bytes(rec_path, (json.dumps(record, sort_keys=True, indent=1) + "\n").encode())
 
     def _check(self, task_or_key, kind=None) -> dict:
         key = task_or_key.key if isinstance(task_or_key, Task) else task_or_key
