@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import sys
-from pathlib import Path
 
 __all__ = ["main"]
 
@@ -40,6 +39,7 @@ def _param(text: str):
 
 def _render(args) -> int:
     import lowdisc
+    from lowdisc.files import check_distinct, check_output_path
 
     from .film import FORMATS, _exposure
     from .render import render
@@ -52,10 +52,11 @@ def _render(args) -> int:
             return 2
     try:
         _exposure(args.exposure)
-        for path in outputs:  # fail before a long render, not after it
-            Path(path).parent.mkdir(parents=True, exist_ok=True)
-            if Path(path).is_dir():
-                raise IsADirectoryError(f"output {path!r} is a directory")
+        # fail before a long render, not after it (folders are made when the image is)
+        check_distinct(**{"--out": args.out, "--stderr": args.stderr})
+        check_output_path(args.out, name="--out")
+        if args.stderr:
+            check_output_path(args.stderr, name="--stderr")
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -137,8 +138,12 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
                    help="MIS heuristic (default: balance)")
     r.add_argument("--threads", type=int, help="threads (default: the usable cores)")
     r.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops")
-    r.add_argument("--out", "-o", required=True, help="output image (.exr, .npy or .png)")
-    r.add_argument("--stderr", help="also write the per-pixel standard error image here")
+    r.add_argument("--out", "-o", required=True,
+                   help="output image (.exr, .npy or .png); missing folders are created "
+                        "once the image is written, and a failed write leaves any earlier "
+                        "file as it was")
+    r.add_argument("--stderr", help="also write the per-pixel standard error image here "
+                   "(a path other than --out's)")
     r.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     r.set_defaults(func=_render)
     s = sub.add_parser("scenes", help="list the built-in scenes")

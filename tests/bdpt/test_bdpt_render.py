@@ -168,11 +168,22 @@ def test_cli_render(tmp_path, capsys):
     (["render", "furnace", "--sampler", "sobol", "--out", "x.png"], "is not a sampler"),
     (["render", "furnace", "--spp", "0", "--out", "x.png"], "spp must be at least 1"),
     (["render", "furnace", "--kmax", "0", "--out", "x.png"], "kmax must be at least 1"),
+    (["render", "furnace", "--out", "same.exr", "--stderr", "./same.exr"],
+     "name the same file"),
+    (["render", "furnace", "--out", "/proc/x.exr"], "no file can be created in '/proc'"),
+    (["render", "furnace", "--out", "afile/x.png"], "'afile' is a file, not a folder"),
+    (["render", "furnace", "--out", "x.png", "--stderr", "afifo.exr"],
+     "--stderr names an existing file that is not a regular file"),
+    (["render", "furnace", "--spp", "0", "--out", "new/x.png"], "spp must be at least 1"),
 ])
 def test_cli_errors(tmp_path, capsys, argv, message):
+    """Bad input is refused before any work, and leaves no folder behind."""
     os.chdir(tmp_path)
+    (tmp_path / "afile").write_text("")
+    os.mkfifo(tmp_path / "afifo.exr")
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afifo.exr", "afile"]
 
 
 def test_cli_ctrl_c_writes_the_image_so_far(tmp_path):
