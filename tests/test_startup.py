@@ -35,8 +35,12 @@ class Count(event.Listener):
 
 
 event.register("numba:compile", Count())
-import lowdisc, lowdisc.discrepancy, lowdisc.samplers, lowdisc.cli  # noqa: E401
-import bdpt, bdpt.cli, bdpt.experiments  # noqa: E401
+import importlib, pkgutil  # noqa: E401
+import lowdisc, bdpt  # noqa: E401
+for package in (lowdisc, bdpt):
+    for module in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+        if module.name.rsplit(".", 1)[-1] != "__main__":
+            importlib.import_module(module.name)
 print(json.dumps(compiled))
 """
 
@@ -48,6 +52,27 @@ def test_import_compiles_nothing(tmp_path):
     done = subprocess.run([sys.executable, "-c", _COUNT_COMPILES], env=env, cwd=ROOT,
                           capture_output=True, text=True, check=True)
     assert json.loads(done.stdout.strip().splitlines()[-1]) == []
+
+
+def test_import_lowdisc_loads_neither_numba_nor_scipy():
+    code = "import sys, lowdisc; print(sorted({'numba', 'scipy'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_every_public_name_loads_and_functions_keep_their_modules_names():
+    # importing a submodule binds it to the package under its name; the public function
+    # of the same name must win (lowdisc.halton the function, lowdisc/halton.py its module)
+    code = ("import lowdisc, lowdisc.samplers, lowdisc.halton, lowdisc.primes, "
+            "lowdisc.integrate, lowdisc.radical_inverse\n"
+            "print(all(callable(getattr(lowdisc, n)) for n in "
+            "('halton', 'primes', 'integrate', 'radical_inverse')))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.strip() == "True"
+    assert all(hasattr(lowdisc, name) for name in lowdisc.__all__)
+    assert set(lowdisc.__all__) <= set(dir(lowdisc))
 
 
 def _startup_module():
