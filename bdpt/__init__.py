@@ -14,12 +14,54 @@ Modules in the order data flows: :mod:`~bdpt.scene`, :mod:`~bdpt.camera`,
 :mod:`~bdpt.scenes`, :mod:`~bdpt.cli`.
 """
 
-from . import scenes
-from .film import load_image, save_image
-from .render import RenderResult, render
-from .scene import Scene, SceneError, load_scene
+
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
 
 __all__ = ["RenderResult", "Scene", "SceneError", "load_image", "load_scene", "render",
            "save_image", "scenes"]
+
+#: Where each public name lives. They load on first use (SPEC 1 lazy loading), so the
+#: command line answers ``--help`` and handles signals before the renderer is imported.
+_HOME = {"load_image": "film", "save_image": "film", "RenderResult": "render",
+         "render": "render", "Scene": "scene", "SceneError": "scene", "load_scene": "scene"}
+_SUBMODULES = ("scenes", "experiments")
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        return importlib.import_module(f"{__name__}.{name}")
+    home = _HOME.get(name)
+    if home is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{home}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__, *_SUBMODULES})
+
+
+class _Package(types.ModuleType):
+    """bdpt's module type: ``bdpt.render`` stays the function when its module (which
+    shares the name) is imported and bound to the package."""
+
+    def __setattr__(self, name, value):
+        if not (name in _HOME and isinstance(value, types.ModuleType)):
+            super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+if TYPE_CHECKING:  # what static tools (type checkers, the API docs) see
+    from . import scenes
+    from .film import load_image, save_image
+    from .render import RenderResult, render
+    from .scene import Scene, SceneError, load_scene

@@ -143,8 +143,8 @@ def _parser() -> argparse.ArgumentParser:
 def _metric_names() -> tuple[str, ...]:
     from . import discrepancy
 
-    return tuple(name for name in discrepancy.__all__
-                 if callable(getattr(discrepancy, name, None)) and not name[0].isupper())
+    # by name alone (constants are upper case), so --help loads no metric's kernels
+    return tuple(name for name in discrepancy.__all__ if not name[0].isupper())
 
 
 # --- points ---------------------------------------------------------------------------------
