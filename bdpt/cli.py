@@ -8,8 +8,9 @@
     bdpt reproduce ...        (the experiments, when bdpt.experiments is installed)
 
 SCENE is a scene file or the name of a built-in scene; the image format follows the
-extension of ``--out`` (.exr, .npy, .png). Ctrl-C writes the image finished so far, with
-its sample count, and exits with status 130.
+extension of ``--out`` (.exr, .npy, .png). Ctrl-C (SIGINT) or SIGTERM writes the image of
+the passes finished so far, with their count, and exits with status 130 (143 for SIGTERM);
+a second signal while the image is being written does not stop the write.
 """
 
 from __future__ import annotations
@@ -37,9 +38,9 @@ def _param(text: str):
     return key, _value(value)
 
 
-def _render(args) -> int:
+def _render(args, got) -> int:
     import lowdisc
-    from lowdisc.files import check_distinct, check_output_path
+    from lowdisc.files import check_distinct, check_output_path, exit_status, signals_deferred
 
     from .film import FORMATS, _exposure
     from .render import render
@@ -73,25 +74,22 @@ def _render(args) -> int:
     except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:  # before the render loop started: nothing to keep
-        print("interrupted before rendering started; nothing written", file=sys.stderr)
-        return 130
     if result.spp_done == 0:
         print("interrupted before the first complete pass; nothing written", file=sys.stderr)
-        return 130
+        return exit_status(got.last)
+    written = [args.out]
     try:
-        result.save(args.out, exposure=args.exposure)
-        written = [args.out]
-        if args.stderr:
-            if result.stderr is None:
-                print(f"note: no standard-error image: sampler {result.sampler!r} gave "
-                      f"{result.settings['replications']} replication(s)", file=sys.stderr)
-            else:
+        with signals_deferred(got):  # a second signal must not cut the save short
+            result.save(args.out, exposure=args.exposure)
+            if args.stderr and result.stderr is not None:
                 result.save_stderr(args.stderr, exposure=args.exposure)
                 written.append(args.stderr)
     except OSError as exc:
         print(f"error: cannot write the image: {exc}", file=sys.stderr)
         return 2
+    if args.stderr and result.stderr is None:
+        print(f"note: no standard-error image: sampler {result.sampler!r} gave "
+              f"{result.settings['replications']} replication(s)", file=sys.stderr)
     if not args.quiet or result.interrupted:
         rate = result.rays / max(result.seconds, 1e-9) / 1e6
         print(f"{result.spp_done} spp in {result.seconds:.2f} s ({rate:.2f} M rays/s), "
@@ -100,11 +98,11 @@ def _render(args) -> int:
     if result.interrupted:
         print(f"interrupted: the image holds {result.spp_done} of {result.spp} samples per "
               f"pixel", file=sys.stderr)
-        return 130
+        return exit_status(got.last)
     return 0
 
 
-def _scenes(args) -> int:
+def _scenes(args, got) -> int:
     from . import scenes
 
     for name in scenes.NAMES:
@@ -156,11 +154,23 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``bdpt`` console script; returns the exit status."""
+    """Entry point of the ``bdpt`` console script; returns the exit status.
+
+    SIGINT and SIGTERM are handled from the start: before the work has anything to keep,
+    one line and status 130 (143 for SIGTERM), never a traceback.
+    """
+    from lowdisc.files import exit_status, stop_on_signals
+
     argv = sys.argv[1:] if argv is None else list(argv)
-    first = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(experiments=first not in ("render", "scenes")).parse_args(argv)
-    return args.func(args)
+    with stop_on_signals() as got:
+        try:
+            first = next((a for a in argv if not a.startswith("-")), None)
+            args = build_parser(experiments=first not in ("render", "scenes")).parse_args(argv)
+            return args.func(args, got)
+        except KeyboardInterrupt as exc:
+            print("bdpt: interrupted before there was anything to keep; nothing written",
+                  file=sys.stderr)
+            return exit_status(exc)
 
 
 if __name__ == "__main__":

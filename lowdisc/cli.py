@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_path, atomic_write, check_output_path
+from .files import atomic_path, atomic_write, check_output_path, exit_status, stop_on_signals
 
 __all__ = ["main", "METHODS", "SCRAMBLE_CHOICES", "RANDOMIZE_CHOICES"]
 
@@ -38,7 +38,6 @@ SCRAMBLE_CHOICES = ("none", "faure", "random", "owen")
 RANDOMIZE_CHOICES = ("none", "cranley-patterson", "digital-shift", "owen")
 
 _EXIT_USAGE = 2
-_EXIT_INTERRUPTED = 130
 # Halton points are written in chunks of about this many values, so a file of any size
 # is made in bounded memory.
 _CHUNK_VALUES = 1 << 22
@@ -441,7 +440,8 @@ def main(argv: list[str] | None = None) -> int:
     -------
     int
         The exit status: 0 on success, 2 for a usage mistake or invalid input (reported as
-        one line on standard error, without a traceback), 130 when interrupted.
+        one line on standard error, without a traceback), 130 when interrupted (143 for
+        SIGTERM; a file half written is removed, any earlier one left as it was).
 
     Examples
     --------
@@ -460,13 +460,14 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else _EXIT_USAGE
     prog = f"lowdisc {args.command}"
     try:
-        if args.command == "points":
-            _points(args)
-        else:
-            _discrepancy(args)
-    except KeyboardInterrupt:
+        with stop_on_signals():
+            if args.command == "points":
+                _points(args)
+            else:
+                _discrepancy(args)
+    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: a file half written is dropped
         print(f"{prog}: interrupted", file=sys.stderr)
-        return _EXIT_INTERRUPTED
+        return exit_status(exc)
     except (ValueError, TypeError, OSError, MemoryError) as exc:
         # Every public lowdisc function validates its input with a message naming the
         # argument, so the message is the whole report; options are named as on the

@@ -1,4 +1,5 @@
-"""Writing files so that a failure loses nothing: the one writer every output goes through.
+"""Writing files so that a failure or a signal loses nothing: the one writer every output
+goes through, and the signal handling of runs that write them.
 
 A file is written to a temporary file in its target's folder, flushed and synced to disk,
 and only then renamed over the target (a rename within one folder is atomic on POSIX
@@ -11,6 +12,12 @@ for every command: missing folders are created, but only once the output is abou
 written, so a run that fails on bad input leaves no empty folders; a path whose nearest
 existing folder is a file, or where no file can be created, is refused at once; the same
 path given for two outputs is refused (:func:`check_distinct`).
+
+A run stopped by a signal keeps what it finished: inside :func:`stop_on_signals`, SIGTERM
+(``kill``, ``timeout``, a batch scheduler's time limit) raises :class:`Terminated`, a
+``KeyboardInterrupt``, so the code that handles Ctrl-C handles both; inside
+:func:`signals_deferred` (saving the result) a signal is only recorded, so a second one
+cannot interrupt the save.
 
 Examples
 --------
@@ -29,11 +36,14 @@ import contextlib
 import errno
 import os
 import secrets
+import signal
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["OutputError", "atomic_path", "atomic_write", "check_distinct", "check_output_path",
-           "write_bytes", "write_text"]
+__all__ = ["OutputError", "Signals", "Terminated", "atomic_path", "atomic_write",
+           "check_distinct", "check_output_path", "exit_status", "signals_deferred",
+           "stop_on_signals", "write_bytes", "write_text"]
 
 #: What each errno means for a file being written, in words.
 _REASONS = {
@@ -227,3 +237,85 @@ def write_text(path, text: str) -> Path:
     with atomic_write(path, "w") as f:
         f.write(text)
     return Path(path)
+
+
+# --- runs stopped by a signal ---------------------------------------------------------------
+
+_STOPPING = (signal.SIGINT, signal.SIGTERM)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C's ``KeyboardInterrupt`` (inside :func:`stop_on_signals`)."""
+
+    signum = signal.SIGTERM
+
+
+class Signals:
+    """The stopping signals a block received, in order (``received``); ``last`` or None."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+
+    @property
+    def last(self) -> int | None:
+        return self.received[-1] if self.received else None
+
+
+def exit_status(signum: int | KeyboardInterrupt | None) -> int:
+    """The shell's exit status for a run ended by ``signum``: 128 + its number (SIGINT 130,
+    SIGTERM 143), or 1 without one. A ``KeyboardInterrupt`` stands for its signal
+    (:class:`Terminated` for SIGTERM, any other for SIGINT)."""
+    if isinstance(signum, KeyboardInterrupt):
+        signum = getattr(signum, "signum", signal.SIGINT)
+    return 1 if signum is None else 128 + int(signum)
+
+
+@contextlib.contextmanager
+def _handlers(handler):
+    if threading.current_thread() is not threading.main_thread():
+        yield  # Python delivers signals to the main thread only: nothing to change here
+        return
+    before = {s: signal.signal(s, handler) for s in _STOPPING}
+    try:
+        yield
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[Signals]:
+    """Within the block, SIGINT raises ``KeyboardInterrupt`` and SIGTERM :class:`Terminated`
+    (a ``KeyboardInterrupt`` too); the :class:`Signals` yielded records which came.
+
+    >>> import os, signal
+    >>> with stop_on_signals() as got:
+    ...     try:
+    ...         os.kill(os.getpid(), signal.SIGTERM)
+    ...     except Terminated:
+    ...         print("stopped")
+    stopped
+    >>> got.last == signal.SIGTERM
+    True
+    """
+    got = Signals()
+
+    def handler(signum, frame):
+        got.received.append(signum)
+        raise (Terminated if signum == signal.SIGTERM else KeyboardInterrupt)()
+
+    with _handlers(handler):
+        yield got
+
+
+@contextlib.contextmanager
+def signals_deferred(got: Signals | None = None) -> Iterator[Signals]:
+    """Within the block, SIGINT and SIGTERM are only recorded (in ``got``, or a new
+    :class:`Signals`), so the block — saving a result — runs to its end."""
+    got = Signals() if got is None else got
+
+    def handler(signum, frame):
+        got.received.append(signum)
+
+    with _handlers(handler):
+        yield got

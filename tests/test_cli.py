@@ -6,8 +6,10 @@ from __future__ import annotations
 import json
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -204,6 +206,32 @@ def test_interrupt_is_status_130(capsys, monkeypatch):
     monkeypatch.setattr(cli, "_points", interrupted)
     code, _, err = _run(capsys, "points", "halton", "-n", 4, "-d", 2, "--out", "-")
     assert code == 130 and err.strip() == "lowdisc points: interrupted"
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_mid_write_keeps_the_earlier_file(tmp_path, signum, status):
+    """A real signal while a large CSV is being written: the earlier file is left byte for
+    byte, the half-written temporary file is removed, one line and the signal's status."""
+    out = tmp_path / "x.csv"
+    out.write_text("earlier\n")
+    # 2M rows of 4 values are written in chunks, for seconds: the signal lands mid-write
+    proc = subprocess.Popen(
+        [str(Path(sys.executable).with_name("lowdisc")), "points", "halton", "-n", "2000000",
+         "-d", "4", "--out", str(out)], stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob(".*.tmp.csv")) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)
+    proc.send_signal(signum)
+    try:
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert err.strip() == "lowdisc points: interrupted"
+    assert out.read_text() == "earlier\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["x.csv"]
 
 
 def test_discrepancy_prints_every_metric(tmp_path, capsys):

@@ -102,8 +102,15 @@ def setting_of(args):
     return dataclasses.replace(setting, **changes)
 
 
-def run(args) -> int:
-    """Run parsed arguments; errors a user can fix become one message and exit status 2."""
+def run(args, got=None) -> int:
+    """Run parsed arguments; errors a user can fix become one message and exit status 2.
+
+    SIGINT or SIGTERM (inside :func:`lowdisc.files.stop_on_signals`, as the command lines
+    run it) stops the run: every finished task is stored, and the same command resumes
+    from them; the status is 130 (143 for SIGTERM).
+    """
+    from lowdisc.files import exit_status
+
     from .pipeline import reproduce
 
     try:
@@ -118,10 +125,10 @@ def run(args) -> int:
         print(f"error: {exc}\nthe other results are stored; rerun to retry the failed ones",
               file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: finished images are stored in {args.out}; rerun the same "
-              "command to compute only the rest", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        print(f"\ninterrupted: every finished image is stored in {args.out}; the same "
+              "command resumes from them and computes only the rest", file=sys.stderr)
+        return exit_status(exc)
     if done.report is not None:
         print(f"The report is at {done.report}")
     return 0
@@ -135,4 +142,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    return run(parser().parse_args(argv))
+    from lowdisc.files import exit_status, stop_on_signals
+
+    with stop_on_signals():
+        try:
+            return run(parser().parse_args(argv))
+        except KeyboardInterrupt as exc:  # while starting: nothing to keep yet
+            print("interrupted before any task started", file=sys.stderr)
+            return exit_status(exc)

@@ -10,10 +10,10 @@ tasks that were in flight.
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
+from ..progress import Progress
 from .grid import Task
 from .store import ResultStore
 
@@ -39,13 +39,6 @@ class RunSummary:
         return s + (f", {len(self.failed)} failed" if self.failed else "")
 
 
-def _progress(total: int, desc: str, enabled: bool):
-    from tqdm.auto import tqdm
-
-    return tqdm(total=total, desc=desc, unit="task", disable=not enabled or total == 0,
-                file=sys.stderr, dynamic_ncols=True)
-
-
 def run_tasks(tasks: Iterable[Task], fn: Callable, store: ResultStore, client, *,
               args_of: Callable[[Task], tuple] | None = None, progress: bool = True,
               desc: str = "tasks", raise_on_failure: bool = True) -> RunSummary:
@@ -62,7 +55,8 @@ def run_tasks(tasks: Iterable[Task], fn: Callable, store: ResultStore, client, *
     args_of : callable, optional
         Extra positional arguments for a task (e.g. a scattered master image future).
     progress : bool
-        Show a tqdm bar on stderr.
+        Report progress on stderr (:class:`bdpt.progress.Progress`: a bar on a terminal,
+        a plain line every 10 s otherwise).
     raise_on_failure : bool
         Raise :class:`TaskFailedError` at the end if any task raised (after storing all
         the others); otherwise report the failures in the summary only.
@@ -85,7 +79,7 @@ def run_tasks(tasks: Iterable[Task], fn: Callable, store: ResultStore, client, *
         for t in todo:
             extra = args_of(t) if args_of else ()
             futures.append(client.submit(fn, dict(t.params), *extra, key=t.key, pure=False))
-        with _progress(len(futures), desc, progress) as bar:
+        with Progress(len(futures), desc, "task", enabled=progress) as bar:
             for fut in as_completed(futures):
                 task = by_key[fut.key]
                 if fut.status == "error":
