@@ -186,35 +186,87 @@ def test_cli_errors(tmp_path, capsys, argv, message):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afifo.exr", "afile"]
 
 
-def test_cli_ctrl_c_writes_the_image_so_far(tmp_path):
-    """A real SIGINT to a long render, sent once its progress bar runs: exit status 130 and
-    an EXR holding whole passes, with their count."""
-    out = tmp_path / "partial.exr"
+@pytest.fixture(scope="module")
+def warm_glass_sphere():
+    """The kernels of a glass_sphere render, compiled into the on-disk cache the
+    subprocesses load from, so that a fixed wait covers rendering, not compiling."""
+    bdpt.render("glass_sphere", spp=1, width=2, height=2, seed=0)
+
+
+def _start_render(out, *extra):
+    """``bdpt render`` of a long glass_sphere render in a subprocess, stderr piped."""
     # A shell that starts a job in the background makes it ignore SIGINT, and a child
     # inherits that; restore the default so the render sees Ctrl-C as at a terminal.
-    proc = subprocess.Popen(
+    return subprocess.Popen(
         [sys.executable, "-m", "bdpt.cli", "render", "glass_sphere", "--spp", "100000",
-         "--width", "16", "--height", "16", "--out", str(out)],
+         "--width", "16", "--height", "16", "--out", str(out), *extra],
         stderr=subprocess.PIPE, text=True, bufsize=0,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def _wait_for(proc, text, timeout=120.0) -> str:
+    """What the process writes on stderr up to and including ``text``."""
     seen = ""
-    deadline = time.time() + 120
-    while "sample" not in seen and time.time() < deadline:
+    deadline = time.time() + timeout
+    while text not in seen and time.time() < deadline:
         c = proc.stderr.read(1)
         if not c:
             break
         seen += c
-    time.sleep(3.0)  # several batches, so some passes (256 samples) are complete
-    proc.send_signal(signal.SIGINT)
+    return seen
+
+
+def _finish(proc, seen: str) -> str:
     try:
         err = seen + proc.stderr.read()
         proc.wait(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode == 130, err
+    return err
+
+
+def _passes_in(path) -> int:
     import OpenEXR
 
-    with OpenEXR.File(str(out)) as f:
-        spp = int(f.header()["bdpt_spp"])
+    with OpenEXR.File(str(path)) as f:
+        return int(f.header()["bdpt_spp"])
+
+
+@pytest.mark.parametrize("signals, status", [
+    ((signal.SIGINT,), 130),
+    ((signal.SIGTERM,), 143),
+    ((signal.SIGTERM, signal.SIGINT), 143),  # the second lands while the image is saved
+])
+def test_a_signal_writes_the_image_so_far(tmp_path, warm_glass_sphere, signals, status):
+    """A real signal to a long render, sent once it reports progress: the signal's exit
+    status and an EXR holding whole passes, with their count; a second signal 20 ms later
+    does not cut the save short."""
+    out = tmp_path / "partial.exr"
+    proc = _start_render(out)
+    seen = _wait_for(proc, "sample")
+    time.sleep(3.0)  # several batches, so some passes (256 samples) are complete
+    for k, signum in enumerate(signals):
+        if k:
+            time.sleep(0.02)
+        proc.send_signal(signum)
+    err = _finish(proc, seen)
+    assert proc.returncode == status, err
+    spp = _passes_in(out)
     assert 1 <= spp < 100000
     assert f"holds {spp} of 100000 samples per pixel" in err
+    assert "Traceback" not in err
+    assert [p.name for p in tmp_path.iterdir()] == ["partial.exr"]
+
+
+@pytest.mark.parametrize("signum, status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_a_signal_at_start_up_is_one_line(tmp_path, signum, status):
+    """A signal before the render has anything to keep: one line says so (after the
+    progress report's first, if the render had begun), and the signal's status."""
+    proc = _start_render(tmp_path / "x.exr")
+    time.sleep(0.5)  # the command line's own imports take tens of milliseconds
+    proc.send_signal(signum)
+    err = _finish(proc, "")
+    assert proc.returncode == status, err
+    last = err.strip().splitlines()[-1]
+    assert "Traceback" not in err and "interrupted" in last and "nothing written" in last, err
+    assert list(tmp_path.iterdir()) == []
