@@ -89,6 +89,7 @@ nav:
       - Discrepancy: api/discrepancy.md
       - Samplers: api/samplers.md
       - lowdisc.testing: api/testing.md
+      - Output files: api/files.md
       - Command line: api/cli.md
       - bdpt: api/bdpt.md
       - bdpt.experiments: api/experiments.md

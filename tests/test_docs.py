@@ -51,7 +51,7 @@ def _public(module_name: str) -> list[tuple[str, object]]:
 
 
 @pytest.mark.parametrize("module", ["lowdisc", "lowdisc.samplers", "lowdisc.discrepancy",
-                                    "lowdisc.testing", "bdpt", "bdpt.scenes"])
+                                    "lowdisc.testing", "lowdisc.files", "bdpt", "bdpt.scenes"])
 def test_every_public_name_has_an_api_entry(site, module):
     ids = _anchors(site)
     missing = []
