@@ -18,11 +18,27 @@ Modules in the order data flows: :mod:`~bdpt.scene`, :mod:`~bdpt.camera`,
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sys
 import types
 from typing import TYPE_CHECKING
 
 __version__ = "0.1.0"
+
+
+def _missing(names) -> list[str]:
+    """The modules of ``names`` an import would not find (``sys.modules[name] = None`` is
+    how Python marks one as blocked)."""
+    return [m for m in names
+            if (m in sys.modules and sys.modules[m] is None) or (
+                m not in sys.modules and importlib.util.find_spec(m) is None)]
+
+
+# The renderer's dependencies are the ``render`` extra of the lowdisc distribution: say so
+# at once, rather than with the first missing module's import error deep in a render.
+if _absent := _missing(("embreex", "trimesh", "OpenEXR", "matplotlib", "tqdm")):
+    raise ImportError(f"bdpt needs the renderer's dependencies ({', '.join(_absent)} "
+                      f"missing); install them with: pip install 'lowdisc[render]'")
 
 __all__ = ["RenderResult", "Scene", "SceneError", "load_image", "load_scene", "render",
            "save_image", "scenes"]

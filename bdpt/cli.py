@@ -16,7 +16,6 @@ a second signal while the image is being written does not stop the write.
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 
 __all__ = ["main"]
@@ -111,8 +110,8 @@ def _scenes(args, got) -> int:
 
 
 def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
-    """The argument parser; ``experiments`` adds ``reproduce`` when bdpt.experiments
-    exists (its import pulls in Dask, so ``main`` asks for it only when needed)."""
+    """The argument parser; ``experiments`` adds ``reproduce`` when the experiments extra
+    is installed (its import pulls in Dask, so ``main`` asks for it only when needed)."""
     p = argparse.ArgumentParser(prog="bdpt", description="Bidirectional path tracing with "
                                 "lowdisc samplers.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -146,10 +145,13 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
     r.set_defaults(func=_render)
     s = sub.add_parser("scenes", help="list the built-in scenes")
     s.set_defaults(func=_scenes)
-    if experiments and importlib.util.find_spec("bdpt.experiments") is not None:
-        from .experiments.cli import add_parser
-
-        add_parser(sub)
+    if experiments:
+        try:
+            from .experiments.cli import add_parser
+        except ImportError as exc:  # without the experiments extra: say what to install
+            p.epilog = f"(bdpt reproduce is not available: {exc})"
+        else:
+            add_parser(sub)
     return p
 
 
@@ -165,6 +167,12 @@ def main(argv=None) -> int:
     with stop_on_signals() as got:
         try:
             first = next((a for a in argv if not a.startswith("-")), None)
+            if first == "reproduce":
+                try:
+                    import bdpt.experiments  # noqa: F401
+                except ImportError as exc:
+                    print(f"error: {exc}", file=sys.stderr)
+                    return 2
             args = build_parser(experiments=first not in ("render", "scenes")).parse_args(argv)
             return args.func(args, got)
         except KeyboardInterrupt as exc:

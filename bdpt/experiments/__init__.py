@@ -10,9 +10,15 @@ task), :mod:`~bdpt.experiments.cluster` (a Dask client), :mod:`~bdpt.experiments
 :mod:`~bdpt.experiments.pipeline` and :mod:`~bdpt.experiments.cli` (``bdpt reproduce``).
 """
 
-from .cli import add_parser
-from .grid import SETTINGS, Setting, Task
-from .run import run_tasks
-from .store import ResultStore
+from .. import _missing
+
+if _absent := _missing(("distributed", "dask")):
+    raise ImportError(f"bdpt.experiments needs Dask ({', '.join(_absent)} missing); "
+                      f"install it with: pip install 'lowdisc[experiments]'")
+
+from .cli import add_parser  # noqa: E402
+from .grid import SETTINGS, Setting, Task  # noqa: E402
+from .run import run_tasks  # noqa: E402
+from .store import ResultStore  # noqa: E402
 
 __all__ = ["SETTINGS", "Setting", "Task", "ResultStore", "run_tasks", "add_parser"]
