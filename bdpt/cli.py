@@ -5,6 +5,7 @@
     bdpt render SCENE [--sampler NAME] [--spp N] [--width W --height H] [--kmax K]
                       [--seed S] [--param KEY=VALUE ...] --out FILE [--stderr FILE]
     bdpt scenes
+    bdpt samplers
     bdpt reproduce ...        (the experiments, when bdpt.experiments is installed)
 
 SCENE is a scene file or the name of a built-in scene; the image format follows the
@@ -101,6 +102,23 @@ def _render(args, got) -> int:
     return 0
 
 
+def _sampler_lines() -> list[str]:
+    """One line per sampler: its name, its parameters with their defaults, what it is."""
+    from lowdisc import samplers
+
+    lines = []
+    for name in samplers.NAMES:
+        params = ", ".join(f"{k}={v!r}" for k, v in samplers.parameters(name).items())
+        lines.append(f"  {name:12s} {params or '-':30s} {samplers.summary(name)}")
+    return lines
+
+
+def _samplers(args, got) -> int:
+    print("sampler      parameters (-P KEY=VALUE; None: chosen from --spp)")
+    print("\n".join(_sampler_lines()))
+    return 0
+
+
 def _scenes(args, got) -> int:
     from . import scenes
 
@@ -114,11 +132,18 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
     is installed (its import pulls in Dask, so ``main`` asks for it only when needed)."""
     p = argparse.ArgumentParser(prog="bdpt", description="Bidirectional path tracing with "
                                 "lowdisc samplers.")
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"bdpt {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("render", help="render a scene to an image file",
-                       description="Render SCENE (a scene file or a built-in scene name).")
+                       description="Render SCENE (a scene file or a built-in scene name).",
+                       epilog="samplers (--sampler NAME) and their parameters (-P):\n"
+                              + "\n".join(_sampler_lines()),
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("scene", help="scene file or built-in scene name (see `bdpt scenes`)")
-    r.add_argument("--sampler", default="mc", help="a lowdisc sampler (default: mc)")
+    r.add_argument("--sampler", default="mc",
+                   help="a lowdisc sampler (default: mc; the list is below)")
     r.add_argument("--spp", type=int, default=16, help="samples per pixel (default: 16)")
     r.add_argument("--width", type=int, help="image width (default: the scene's)")
     r.add_argument("--height", type=int, help="image height (default: the scene's)")
@@ -145,6 +170,8 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
     r.set_defaults(func=_render)
     s = sub.add_parser("scenes", help="list the built-in scenes")
     s.set_defaults(func=_scenes)
+    m = sub.add_parser("samplers", help="list the samplers and their parameters")
+    m.set_defaults(func=_samplers)
     if experiments:
         try:
             from .experiments.cli import add_parser
@@ -173,7 +200,8 @@ def main(argv=None) -> int:
                 except ImportError as exc:
                     print(f"error: {exc}", file=sys.stderr)
                     return 2
-            args = build_parser(experiments=first not in ("render", "scenes")).parse_args(argv)
+            experiments = first not in ("render", "scenes", "samplers")
+            args = build_parser(experiments=experiments).parse_args(argv)
             return args.func(args, got)
         except KeyboardInterrupt as exc:
             print("bdpt: interrupted before there was anything to keep; nothing written",

@@ -37,7 +37,7 @@ from .owen import OwenSampler
 from .padded import LatinSupercubeSampler, PaddedSampler, ShiftedLatinSupercubeSampler
 from .radical import HaltonSampler, ShiftedHammersleySampler
 
-__all__ = ["NAMES", "Sampler", "get"]
+__all__ = ["NAMES", "Sampler", "get", "parameters", "summary"]
 
 _REGISTRY = {
     cls.name: cls
@@ -55,6 +55,31 @@ _REGISTRY = {
 
 #: The valid sampler names, in the order of the paper's comparison.
 NAMES = tuple(_REGISTRY)
+
+
+def parameters(name: str) -> dict:
+    """The family parameters of sampler ``name`` (besides ``spp`` and ``seed``) and their
+    defaults (None: chosen from ``spp``, as each class's docstring says).
+
+    >>> from lowdisc import samplers
+    >>> samplers.parameters("rqmc-padded")
+    {'m': None, 'basis': 'hammersley'}
+    """
+    as_choice(name, "sampler name", NAMES)
+    return {p: v.default for p, v in inspect.signature(_REGISTRY[name]).parameters.items()
+            if p not in ("spp", "seed")}
+
+
+def summary(name: str) -> str:
+    """The first line of sampler ``name``'s docstring: what its samples are.
+
+    >>> from lowdisc import samplers
+    >>> samplers.summary("lss")
+    'Latin supercube samples from the deterministic 2-D Hammersley set.'
+    """
+    as_choice(name, "sampler name", NAMES)
+    doc = inspect.getdoc(_REGISTRY[name]) or ""
+    return doc.split("\n\n")[0].replace("\n", " ").removeprefix(f"``{name}``: ")
 
 
 def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
@@ -86,9 +111,8 @@ def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
     >>> samplers.get("mc", spp=16, seed=0).replications
     16
     """
-    as_choice(name, "sampler name", NAMES)
+    accepted = list(parameters(name))
     cls = _REGISTRY[name]
-    accepted = [p for p in inspect.signature(cls).parameters if p not in ("spp", "seed")]
     unknown = sorted(set(params) - set(accepted))
     if unknown:
         shown = ", ".join(repr(p) for p in accepted) or "none"
