@@ -25,17 +25,36 @@ import hooks  # noqa: E402  (the docs' build hooks)
 sys.path.remove(str(DOCS))
 
 
+def _build(config: Path, out: Path) -> subprocess.CompletedProcess:
+    """``mkdocs build --strict``, as ``make docs`` runs it. Not ``--quiet``: that hides the
+    warnings from strict mode's count, and a broken reference would pass."""
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    return subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(config), "-d", str(out)],
+        capture_output=True, text=True, cwd=config.parent, env=env)
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     out = tmp_path_factory.mktemp("site")
-    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
-    run = subprocess.run(
-        [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet",
-         "-f", str(ROOT / "mkdocs.yml"), "-d", str(out)],
-        capture_output=True, text=True, cwd=ROOT, env=env)
+    run = _build(ROOT / "mkdocs.yml", out)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "WARNING" not in run.stderr, run.stderr
     return out
+
+
+def test_a_broken_reference_fails_the_build(tmp_path):
+    """The build the site fixture runs fails on a reference to nothing (the project's own
+    plugins: mkdocstrings resolving through autorefs)."""
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "index.md").write_text(
+        "# x\n\n::: lowdisc.files.write_text\n\nSee [nothing][lowdisc.no_such_name].\n")
+    (tmp_path / "mkdocs.yml").write_text(
+        "site_name: x\nplugins:\n  - autorefs\n  - mkdocstrings:\n      handlers:\n"
+        f"        python:\n          paths: [{str(ROOT)!r}]\n")
+    run = _build(tmp_path / "mkdocs.yml", tmp_path / "site")
+    assert run.returncode != 0
+    assert "lowdisc.no_such_name" in run.stderr
 
 
 def _anchors(site: Path) -> set[str]:
