@@ -38,6 +38,8 @@ SCRAMBLE_CHOICES = ("none", "faure", "random", "owen")
 RANDOMIZE_CHOICES = ("none", "cranley-patterson", "digital-shift", "owen")
 
 _EXIT_USAGE = 2
+#: The metric ``lowdisc discrepancy`` prints when none is named: exact in any dimension.
+_DEFAULT_METRIC = "l2_star"
 # Halton points are written in chunks of about this many values, so a file of any size
 # is made in bounded memory.
 _CHUNK_VALUES = 1 << 22
@@ -129,8 +131,11 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     disc.add_argument("file", metavar="FILE", help="a .npy or .csv file of points, or '-'")
-    disc.add_argument("--metric", action="append", required=True, metavar="NAME",
-                      help="a function of lowdisc.discrepancy, by name; repeat for several")
+    disc.add_argument("--metric", action="append", metavar="NAME",
+                      help="a function of lowdisc.discrepancy, by name; repeat for several "
+                           f"(default: {_DEFAULT_METRIC}). A metric that does not apply to "
+                           "the points (e.g. a 2-D one in 3-D) is reported on standard "
+                           "error and the others are still printed")
     disc.add_argument("--seed", type=int, default=0, metavar="SEED",
                       help="non-negative integer keying the metrics that search at random "
                            "(star_lower_bound); default 0, so the output is reproducible")
@@ -408,19 +413,31 @@ def _discrepancy(args) -> None:
     from . import discrepancy
 
     names = _metric_names()
-    for name in args.metric:
+    metrics = list(dict.fromkeys(args.metric or [_DEFAULT_METRIC]))
+    for name in metrics:
         if name not in names:
             raise UsageError(f"{name!r} is not a valid metric. It must be one of "
                              f"{{{', '.join(names)}}}")
     if args.seed < 0:
         raise UsageError(f"--seed must be a non-negative integer; got {args.seed}")
     x = _read_points(args.file)
-    values = {}
-    for name in args.metric:
+    shown = "standard input" if args.file == "-" else repr(args.file)
+    values, skipped = {}, {}
+    for name in metrics:
         f = getattr(discrepancy, name)
         seeded = "seed" in inspect.signature(f).parameters
-        v = f(x, seed=args.seed) if seeded else f(x)
+        try:
+            v = f(x, seed=args.seed) if seeded else f(x)
+        except ValueError as exc:  # this metric does not apply to these points
+            skipped[name] = str(exc)
+            continue
         values[name] = [float(a) for a in np.atleast_1d(v)] if np.ndim(v) else float(v)
+    if not values:  # nothing applies: the points' own fault, named by their file
+        raise UsageError(f"{shown}: " + "; ".join(
+            why if len(skipped) == 1 else f"{name}: {why}" for name, why in skipped.items()))
+    for name, why in skipped.items():
+        print(f"lowdisc discrepancy: {name} does not apply to {shown}: {why}",
+              file=sys.stderr)
     if args.json:
         print(json.dumps(values))
         return

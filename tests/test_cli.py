@@ -148,7 +148,8 @@ USAGE_ERRORS = [
     (["points", "random", "-n", 2**50, "-d", 1000, "--out", "x.npy"], "GiB"),
     (["points", "halton", "-n", 2**62, "-d", 1, "--out", "x.npy"], "GiB but only"),
     (["points", "halton", "-n", 5, "-d", 2, "--start", 2**63, "--out", "x.npy"], "2\\*\\*63"),
-    (["discrepancy", "x.npy"], "required: --metric"),
+    (["discrepancy", "pts3.npy", "--metric", "torus"], r"^lowdisc discrepancy: error: "
+     r"'pts3.npy': .*2"),
     (["discrepancy", "missing.npy", "--metric", "l2_star"], "no such file"),
     (["discrepancy", "x.txt", "--metric", "l2_star"], "must end in .npy or .csv"),
     (["discrepancy", "pts.npy", "--metric", "nope"], "'nope' is not a valid metric"),
@@ -173,6 +174,7 @@ def files(tmp_path, monkeypatch):
     Path("outside.csv").write_text("0.1,0.2\n0.3,1.5\n")
     np.save("object.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
     np.save("flat.npy", np.array([0.1, 0.2]))
+    np.save("pts3.npy", lowdisc.halton(16, 3))
     return tmp_path
 
 
@@ -258,6 +260,26 @@ def test_discrepancy_seed_keys_the_random_searches(tmp_path, capsys):
         code, out, _ = _run(capsys, *argv, *(["--seed", seed] if seed else []))
         assert code == 0
         assert json.loads(out)["star_lower_bound"] == disc.star_lower_bound(x, seed=seed)
+
+
+def test_discrepancy_has_a_default_metric(tmp_path, capsys):
+    x = lowdisc.halton(32, 3)
+    np.save(tmp_path / "x.npy", x)
+    code, out, _ = _run(capsys, "discrepancy", tmp_path / "x.npy", "--json")
+    assert code == 0 and json.loads(out) == {"l2_star": disc.l2_star(x)}
+
+
+def test_discrepancy_reports_the_metrics_that_do_not_apply_and_prints_the_rest(tmp_path,
+                                                                               capsys):
+    x = lowdisc.halton(32, 3)
+    np.save(tmp_path / "x.npy", x)
+    code, out, err = _run(capsys, "discrepancy", tmp_path / "x.npy", "--metric", "torus",
+                          "--metric", "centered_l2", "--metric", "extreme", "--json")
+    assert code == 0 and json.loads(out) == {"centered_l2": disc.centered_l2(x)}
+    lines = err.strip().splitlines()
+    assert [line.split(" does not apply")[0] for line in lines] == [
+        "lowdisc discrepancy: torus", "lowdisc discrepancy: extreme"]
+    assert all(repr(str(tmp_path / "x.npy")) in line for line in lines)
 
 
 def test_discrepancy_json_csv_stdin_and_batches(tmp_path, capsys, monkeypatch):
