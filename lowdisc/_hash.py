@@ -46,6 +46,20 @@ def hash2(key, a):
     return mix64(np.uint64(key) ^ mix64(np.uint64(a) * _GOLDEN + _GOLDEN))
 
 
+def hash2_array(key, a) -> np.ndarray:
+    """:func:`hash2` of ``key`` and each of the integers ``a``, in NumPy (the same bits,
+    for the few keys Python code derives: no kernel is compiled for them)."""
+    a = np.asarray(a).astype(np.uint64).reshape(-1)  # two's complement, as the kernels cast
+    return _mix64_array(np.uint64(key) ^ _mix64_array(a * _GOLDEN + _GOLDEN))
+
+
+def _mix64_array(z: np.ndarray) -> np.ndarray:
+    # uint64 array arithmetic wraps modulo 2**64, as the kernels' does
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
 @jit(inline="always")
 def hash3(key, a, b):
     """Hash of a key and two indices."""

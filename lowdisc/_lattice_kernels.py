@@ -1,58 +1,85 @@
-"""Kernels for rank-1 lattices and the component-by-component search."""
+"""Kernels for rank-1 lattices and the component-by-component search.
+
+Serial ``nogil`` kernels over a range ``[lo, hi)`` of rows (or candidates), threaded by
+:func:`lowdisc._threads.run_chunks`; one kernel per mode (narrow and wide lattices).
+"""
 
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from ._jit import jit
 from ._ratio import int_ratio
+from ._threads import run_chunks
 
-_CHUNK = 4096
+_CHUNK_VALUES = 1 << 16
 # Below this many columns a row is too short for the row loop to vectorise, so columns
 # are filled two at a time, down runs of _RUN rows.
 _NARROW = 8
 _RUN = 512
 
 
-@jit(parallel=True)
-def rank1_rows(n, z, out):
-    """out[i, j] = {i z_j / n} for i < out.shape[0] (``n <= 2**31``, ``0 <= z_j < n``).
+def rank1_chunk(d: int) -> int:
+    """Rows per chunk of run_chunks for a d-column lattice: about 64k values, a whole
+    number of narrow runs (a function of d only, never of the thread count)."""
+    return max(_RUN, (_CHUNK_VALUES // max(d, 1)) // _RUN * _RUN)
+
+
+@jit
+def _start_numerators(lo, n, z):
+    """``x[j] = lo z_j mod n``, the numerators of row ``lo``."""
+    x = np.empty(z.size, np.int64)
+    for j in range(z.size):
+        x[j] = (lo * z[j]) % n  # lo < 2**31 and z[j] < 2**31: no overflow
+    return x
+
+
+@jit
+def rank1_rows_wide(lo, hi, n, z, out):
+    """out[i, j] = {i z_j / n} for rows ``lo <= i < hi`` (``n <= 2**31``, ``0 <= z_j < n``),
+    row by row: for ``d >= 8`` columns a row is long enough for the loop to vectorise.
 
     Numerators advance by integer addition (``k + z_j``, less ``n`` past ``n``); each
     quotient is the correctly rounded ``k / n`` (:func:`lowdisc._ratio.int_ratio`).
     """
-    rows, d = out.shape
+    d = out.shape[1]
     n_f = float(n)
     inv_n = 1.0 / n_f
-    narrow = d < _NARROW
+    x = _start_numerators(lo, n, z)
+    for i in range(lo, hi):
+        for j in range(d):
+            out[i, j] = int_ratio(x[j], n_f, inv_n)
+            y = x[j] + z[j]
+            x[j] = y - n if y >= n else y
+
+
+@jit
+def rank1_rows_narrow(lo, hi, n, z, out):
+    """As :func:`rank1_rows_wide`, for fewer than eight columns: columns two at a time
+    down runs of ``_RUN`` rows, whose numerators are a start plus a step table."""
+    d = out.shape[1]
+    n_f = float(n)
+    inv_n = 1.0 / n_f
     # step[j, l] = l z_j mod n, so a run's numerators are (start + step) mod n.
-    step = np.empty((d if narrow else 0, _RUN + 1), np.int64)
-    for j in range(step.shape[0]):
+    step = np.empty((d, _RUN + 1), np.int64)
+    for j in range(d):
         v = 0
         for l in range(_RUN + 1):
             step[j, l] = v
             v += z[j]
             if v >= n:
                 v -= n
-    for c in prange((rows + _CHUNK - 1) // _CHUNK):
-        r0 = c * _CHUNK
-        r1 = min(rows, r0 + _CHUNK)
-        x = np.empty(d, np.int64)
-        for j in range(d):
-            x[j] = (r0 * z[j]) % n  # r0 < 2**31 and z[j] < 2**31: no overflow
-        if narrow:
-            for t0 in range(r0, r1, _RUN):
-                _narrow_run(n, n_f, inv_n, step, x, out, t0, min(_RUN, r1 - t0))
-        else:
-            for i in range(r0, r1):
-                for j in range(d):
-                    out[i, j] = int_ratio(x[j], n_f, inv_n)
-                    y = x[j] + z[j]
-                    x[j] = y - n if y >= n else y
+    x = _start_numerators(lo, n, z)
+    for t0 in range(lo, hi, _RUN):
+        _narrow_run(n, n_f, inv_n, step, x, out, t0, min(_RUN, hi - t0))
 
 
-@jit(inline="always")
+def rank1_rows(lo: int, hi: int, n: int, z: np.ndarray, out: np.ndarray) -> None:
+    """Rows ``lo:hi`` of the lattice ``(n, z)`` by the kernel for its width."""
+    (rank1_rows_narrow if out.shape[1] < _NARROW else rank1_rows_wide)(lo, hi, n, z, out)
+
+
+@jit
 def _narrow_run(n, n_f, inv_n, step, x, out, t0, m):
     """Rows ``t0 .. t0 + m - 1`` of a lattice with few columns, two columns per pass (so
     the stores of a pass fill whole 16-byte pairs when d = 2), then advance ``x``."""
@@ -89,11 +116,11 @@ def _omega(k, n):
     return 2.0 * np.pi**2 * (x * x - x + 1.0 / 6.0)
 
 
-@jit(parallel=True)
-def cbc_errors_naive(n, prod, gamma, candidates):
-    """sum_i prod[i] (1 + gamma omega(i z mod n)) for every candidate z (O(n) each)."""
-    out = np.empty(candidates.size)
-    for c in prange(candidates.size):
+@jit
+def cbc_errors_chunk(lo, hi, n, prod, gamma, candidates, out):
+    """out[c] = sum_i prod[i] (1 + gamma omega(i z mod n)) for candidates ``lo <= c < hi``
+    (O(n) each)."""
+    for c in range(lo, hi):
         z = candidates[c]
         s = 0.0
         k = 0
@@ -103,6 +130,14 @@ def cbc_errors_naive(n, prod, gamma, candidates):
             if k >= n:
                 k -= n
         out[c] = s
+
+
+def cbc_errors_naive(n: int, prod: np.ndarray, gamma: float, candidates: np.ndarray):
+    """sum_i prod[i] (1 + gamma omega(i z mod n)) for every candidate z, threaded."""
+    out = np.empty(candidates.size)
+    # about 2**18 terms a chunk: a function of n only
+    run_chunks(cbc_errors_chunk, candidates.size, max(1, (1 << 18) // n), n, prod,
+               float(gamma), candidates, out)
     return out
 
 

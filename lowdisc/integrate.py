@@ -14,14 +14,13 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from numba import prange
 
-from ._hash import hash2, hash3, to_unit
-from ._jit import jit
+from ._hash import hash2_array
 from ._seed import as_key
 from ._validate import as_choice, as_float, as_int
 from .halton import halton
-from .owen import owen_index_rows, plan
+from .monte_carlo import fill_uniform
+from .owen import plan, scramble_index_rows
 from .primes import MAX_DIMENSION, primes
 from .randomize import cranley_patterson
 from .rqmc import RQMCEstimate, from_replication_means
@@ -33,32 +32,23 @@ METHODS = ("owen", "cranley-patterson", "mc")
 _GROW = ("points", "replications")
 
 
-@jit(parallel=True)
-def _uniform_block(key, start, out):
-    n, d = out.shape
-    for i in prange(n):
-        for j in range(d):
-            out[i, j] = to_unit(hash3(key, start + i, j))
-
-
 def _replication_key(key, k: int) -> np.uint64:
-    return np.uint64(hash2(np.uint64(key), np.uint64(k)))
+    return hash2_array(key, k)[0]
 
 
 def _block(method: str, key, start: int, count: int, d: int) -> np.ndarray:
     """Points ``start .. start + count - 1`` of one replication (keyed by ``key``)."""
     out = np.empty((count, d))
     if method == "mc":
-        _uniform_block(key, start, out)
+        fill_uniform(key, start, out)
     elif method == "cranley-patterson":
-        shift = np.empty((1, d))
-        _uniform_block(_replication_key(key, 2**40), 0, shift)
+        shift = fill_uniform(_replication_key(key, 2**40), 0, np.empty((1, d)))
         out = cranley_patterson(halton(count, d, start=start, scramble="faure"), shift[0])
     else:
         bases = primes(d)
         ks, inv, keys = plan(bases, key, np.arange(d))
-        owen_index_rows(np.arange(start, start + count, dtype=np.int64), bases, ks, inv,
-                        keys, out, 0)
+        scramble_index_rows(np.arange(start, start + count, dtype=np.int64), bases, ks, inv,
+                            keys, out)
     return out
 
 

@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from . import _lattice_kernels as _k
+from ._threads import run_chunks
 from ._validate import as_int, as_out, check_output_size
 
 __all__ = [
@@ -116,7 +117,7 @@ def rank1_lattice(n: int, z, *, d: int | None = None, out: np.ndarray | None = N
         d = as_int(d, "d", minimum=1)
     zv = _generating_vector(z, n, d)
     out = as_out(out, (n, zv.size))
-    _k.rank1_rows(n, zv, out)
+    run_chunks(_k.rank1_rows, n, _k.rank1_chunk(zv.size), n, zv, out)
     return out
 
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from ._hash import hash3, hash4, to_unit
 from ._jit import jit
 from ._seed import as_key
+from ._threads import run_chunks
 from ._validate import as_int, check_output_size
 
 __all__ = ["random_points", "latin_hypercube"]
@@ -16,30 +16,49 @@ _ONE_MINUS_EPS = 1.0 - 2.0**-53
 _MAX_D = 2**31  # coordinates are hashed with 32-bit-safe int64 indices
 
 
-@jit(parallel=True)
-def _uniform_rows(key, out):
-    n, d = out.shape
-    for i in prange(n):
+# Rows per chunk of run_chunks: enough work per call (~64k coordinates) that the
+# dispatch of a chunk is negligible, few enough that two threads share small sets.
+_CHUNK_VALUES = 1 << 16
+
+
+def chunk_rows(d: int) -> int:
+    """Rows per chunk for rows of ``d`` values (depends on ``d`` only, never on threads)."""
+    return max(1, _CHUNK_VALUES // max(d, 1))
+
+
+@jit
+def uniform_rows(lo, hi, key, start, out):
+    """``out[i, j] = u(key, start + i, j)`` for rows ``lo <= i < hi``: the counter-based
+    uniform numbers of :func:`random_points` (and of ``integrate``'s ``"mc"``)."""
+    d = out.shape[1]
+    for i in range(lo, hi):
         for j in range(d):
-            out[i, j] = to_unit(hash3(key, i, j))
+            out[i, j] = to_unit(hash3(key, start + i, j))
 
 
-@jit(parallel=True)
-def _lhs_rows(key, ranks, out):
+@jit
+def _lhs_rows(lo, hi, key, ranks, out):
     n, d = out.shape
-    for i in prange(n):
+    for i in range(lo, hi):
         for j in range(d):
             v = (ranks[i, j] + to_unit(hash4(key, 1, i, j))) / n
             out[i, j] = min(v, _ONE_MINUS_EPS)
 
 
-@jit(parallel=True)
-def _rank_keys(key, n, d):
-    keys = np.empty((d, n), np.uint64)
-    for j in prange(d):
+@jit
+def _rank_keys(lo, hi, key, keys):
+    """``keys[j, i] = hash(key, 0, j, i)`` for columns ``lo <= j < hi``."""
+    n = keys.shape[1]
+    for j in range(lo, hi):
         for i in range(n):
             keys[j, i] = hash4(key, 0, j, i)
-    return keys
+
+
+def fill_uniform(key, start: int, out: np.ndarray) -> np.ndarray:
+    """Fill ``out`` (C-contiguous float64, ``(n, d)``) with :func:`uniform_rows`."""
+    n, d = out.shape
+    run_chunks(uniform_rows, n, chunk_rows(d), np.uint64(key), np.int64(start), out)
+    return out
 
 
 def random_points(n: int, d: int, *, seed=None) -> np.ndarray:
@@ -71,9 +90,7 @@ def random_points(n: int, d: int, *, seed=None) -> np.ndarray:
     d = as_int(d, "d", minimum=1, maximum=_MAX_D)
     key = as_key(seed)
     check_output_size(n, d, what="point set")
-    out = np.empty((n, d))
-    _uniform_rows(key, out)
-    return out
+    return fill_uniform(key, 0, np.empty((n, d)))
 
 
 def latin_hypercube(n: int, d: int, *, seed=None) -> np.ndarray:
@@ -113,9 +130,11 @@ def latin_hypercube(n: int, d: int, *, seed=None) -> np.ndarray:
         return np.empty((0, d))
     check_output_size(n, d, 3, what="Latin hypercube (with its sort keys)")
     # Sorting n independent hashes gives a uniformly random permutation per column.
-    order = np.argsort(_rank_keys(key, n, d), axis=1, kind="stable")
+    keys = np.empty((d, n), np.uint64)
+    run_chunks(_rank_keys, d, max(1, _CHUNK_VALUES // n), key, keys)
+    order = np.argsort(keys, axis=1, kind="stable")
     ranks = np.empty((n, d), np.int64)
     ranks[order.T, np.arange(d)] = np.arange(n)[:, None]
     out = np.empty((n, d))
-    _lhs_rows(key, ranks, out)
+    run_chunks(_lhs_rows, n, chunk_rows(d), key, ranks, out)
     return out

@@ -41,16 +41,21 @@ def _cells(x: np.ndarray, base: int, m: int) -> np.ndarray:
     return np.minimum(np.floor(u).astype(np.int64), base**m - 1)
 
 
+def _is_net(cells, powers, m, t, counts) -> bool:
+    """Whether the cells hold a (t, m, s)-net (``counts`` is scratch of ``b**(m-t)``)."""
+    shape = np.zeros(cells.shape[1], np.int64)
+    return bool(_is_net_kernel(cells, powers, m, t, counts, shape))
+
+
 @jit
-def _is_net(cells, powers, m, t, counts):
+def _is_net_kernel(cells, powers, m, t, counts, shape):
     # Every composition (d_1, ..., d_s) of m - t, visited in lexicographic order; a cell
     # holding more than b**t points refutes the net (the counts sum to b**m, so no cell
     # above b**t means every cell at b**t).
     n, s = cells.shape
     q = m - t
     want = powers[t]
-    shape = np.zeros(s, np.int64)
-    shape[0] = q
+    shape[0] = q  # shape comes in zeroed from Python: the kernel allocates nothing
     while True:
         counts[:powers[q]] = 0
         for i in range(n):
@@ -121,7 +126,7 @@ def is_net(points, base: int, m: int, t: int) -> bool:
     cells, powers, m = _prepare(points, base, m)
     t = as_int(t, "t", minimum=0, maximum=m)
     counts = np.empty(powers[m - t], np.int64)
-    return bool(_is_net(cells, powers, m, t, counts))
+    return _is_net(cells, powers, m, t, counts)
 
 
 def t_value(points, base: int, m: int) -> int:

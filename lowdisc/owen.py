@@ -40,11 +40,11 @@ from __future__ import annotations
 import numbers
 
 import numpy as np
-from numba import prange
 
-from ._hash import hash2, hash4, mix64, permute, to_unit
+from ._hash import hash2, hash2_array, hash4, mix64, permute, to_unit
 from ._jit import jit
 from ._seed import as_key
+from ._threads import run_chunks
 from ._validate import as_int, as_points, check_output_size
 from .primes import primes
 
@@ -129,86 +129,199 @@ def digit_count(base: int) -> tuple[int, float]:
     return k, 1.0 / p
 
 
-@jit(inline="always")
-def digit_permutation(a, b, key):
-    """Image of digit ``a`` under the random permutation of {0..b-1} keyed by ``key``."""
-    if b <= _EXACT_MAX_BASE:
-        # The rank of a's hash among the b hashes: a uniform random permutation. mix64
-        # is a bijection and key + c * golden differ for c < b, so there are no ties.
-        ha = mix64(np.uint64(key) + np.uint64(a) * _GOLDEN)
-        rank = 0
-        for c in range(b):
-            if mix64(np.uint64(key) + np.uint64(c) * _GOLDEN) < ha:
-                rank += 1
-        return rank
-    return permute(a, b, key)
+@jit
+def _rank_of(a, b, key):
+    """Image of digit ``a`` under the uniform random permutation of {0..b-1} keyed by
+    ``key``: the rank of a's hash among the b hashes (``b <= 64``). mix64 is a bijection
+    and key + c * golden differ for c < b, so there are no ties."""
+    ha = mix64(np.uint64(key) + np.uint64(a) * _GOLDEN)
+    rank = 0
+    for c in range(b):
+        if mix64(np.uint64(key) + np.uint64(c) * _GOLDEN) < ha:
+            rank += 1
+    return rank
+
+
+# The digit loop comes twice, once per permutation (an exactly uniform ranking for
+# b <= 64, Kensler's hashed permutation above), so that a call compiles only the one its
+# bases need. The permutation of digit k is keyed by hash(seed, b^k + prefix): marker +
+# prefix is a distinct code for every (k, prefix).
 
 
 @jit
-def owen_digits(digits, b, K, inv_bk, seed, extra):
+def owen_digits_exact(digits, b, K, inv_bk, seed, extra):
     """Scrambled value of the fraction with digits ``digits[0..K-1]`` (most significant
-    first); ``extra`` keys the uniform tail below ``b**-K`` and tells apart inputs that
-    share the K digits."""
+    first), in a base ``b <= 64``; ``extra`` keys the uniform tail below ``b**-K`` and
+    tells apart inputs that share the K digits."""
     prefix = np.uint64(0)
-    marker = np.uint64(1)  # b^k: marker + prefix is a distinct code for every (k, prefix)
+    marker = np.uint64(1)
     n_int = 0
     ub = np.uint64(b)
     for k in range(K):
         a = digits[k]
-        n_int = n_int * b + digit_permutation(a, b, mix64(seed ^ mix64(marker + prefix)))
+        n_int = n_int * b + _rank_of(a, b, mix64(seed ^ mix64(marker + prefix)))
         prefix = prefix * ub + np.uint64(a)
         marker *= ub
     tail = to_unit(hash4(seed, K, prefix, extra))
     return min((n_int + tail) * inv_bk, ONE_MINUS_EPS)
 
 
-@jit(parallel=True)
-def owen_index_rows(idx, bases, ks, inv_bk, keys, out, col0):
-    """``out[r, col0 + j]`` = scrambled radical inverse of ``idx[r]`` in ``bases[j]``."""
-    n = idx.size
-    d = bases.size
-    for r in prange(n):
-        digits = np.empty(64, np.int64)
-        for j in range(d):
-            b = bases[j]
-            i = idx[r]
-            if b == 2:
-                out[r, col0 + j] = word_to_unit(owen2_word(reverse64(i), keys[j]))
-                continue
-            # The radical inverse's digits are i's digits, least significant first.
-            for k in range(ks[j]):
-                q = i // b
-                digits[k] = i - q * b
-                i = q
-            out[r, col0 + j] = owen_digits(digits, b, ks[j], inv_bk[j], keys[j], idx[r])
+@jit
+def owen_digits_hashed(digits, b, K, inv_bk, seed, extra):
+    """As :func:`owen_digits_exact`, for a base ``b > 64``."""
+    prefix = np.uint64(0)
+    marker = np.uint64(1)
+    n_int = 0
+    ub = np.uint64(b)
+    for k in range(K):
+        a = digits[k]
+        n_int = n_int * b + permute(a, b, mix64(seed ^ mix64(marker + prefix)))
+        prefix = prefix * ub + np.uint64(a)
+        marker *= ub
+    tail = to_unit(hash4(seed, K, prefix, extra))
+    return min((n_int + tail) * inv_bk, ONE_MINUS_EPS)
 
 
-@jit(parallel=True)
-def owen_point_rows(x, bases, ks, inv_bk, keys, out):
-    """``out[r, j]`` = scrambled ``x[r, j]`` in base ``bases[j]``."""
-    n, d = x.shape
-    for r in prange(n):
-        digits = np.empty(64, np.int64)
-        for j in range(d):
-            b = bases[j]
-            v = x[r, j]
-            if b == 2:
-                out[r, j] = word_to_unit(owen2_word(unit_to_word(v), keys[j]))
-                continue
-            bk = 1
-            for _ in range(ks[j]):
-                bk *= b
-            # A coordinate within a few ulps below a b-adic grid point is that grid
-            # point: b-adic fractions like 1/3 are not floats, and their rounded
-            # values must keep their digits.
-            t = v * bk
-            n_int = min(np.int64(np.floor(t + t * 2.0**-50)), bk - 1)
-            for k in range(ks[j] - 1, -1, -1):
-                q = n_int // b
-                digits[k] = n_int - q * b
-                n_int = q
-            extra = mix64(np.uint64(np.int64(v * 9007199254740992.0)))
-            out[r, j] = owen_digits(digits, b, ks[j], inv_bk[j], keys[j], extra)
+@jit
+def _index_digits(i, b, K, digits):
+    """The first K digits of the radical inverse of ``i``: i's digits, least significant
+    first."""
+    for k in range(K):
+        q = i // b
+        digits[k] = i - q * b
+        i = q
+
+
+@jit
+def _point_digits(v, b, K, digits):
+    """The first K base-b digits of ``v`` in [0, 1), most significant first; returns the
+    key of its tail (a hash of v's 53 binary digits)."""
+    bk = 1
+    for _ in range(K):
+        bk *= b
+    # A coordinate within a few ulps below a b-adic grid point is that grid point:
+    # b-adic fractions like 1/3 are not floats, and their rounded values must keep
+    # their digits.
+    t = v * bk
+    n_int = min(np.int64(np.floor(t + t * 2.0**-50)), bk - 1)
+    for k in range(K - 1, -1, -1):
+        q = n_int // b
+        digits[k] = n_int - q * b
+        n_int = q
+    return mix64(np.uint64(np.int64(v * 9007199254740992.0)))
+
+
+# --- row kernels: one per mode (base 2, base b <= 64, base b > 64; indices, points) -------
+# Each fills rows lo:hi of the output columns ``cols`` (a column's parameters at the same
+# position of bases, ks, inv_bk, keys); lowdisc._threads.run_chunks threads them. The
+# base-b kernels take their digit scratch (64 int64) from the caller, one per call, so
+# that they compile no allocation.
+
+
+@jit
+def index_rows_base2(lo, hi, idx, cols, keys, out):
+    """``out[r, cols[c]]`` = scrambled van der Corput point of ``idx[r]``."""
+    for r in range(lo, hi):
+        w = reverse64(idx[r])
+        for c in range(cols.size):
+            out[r, cols[c]] = word_to_unit(owen2_word(w, keys[c]))
+
+
+@jit
+def index_rows_exact(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
+    """``out[r, cols[c]]`` = scrambled radical inverse of ``idx[r]`` in ``bases[c] <= 64``."""
+    for r in range(lo, hi):
+        for c in range(cols.size):
+            _index_digits(idx[r], bases[c], ks[c], digits)
+            out[r, cols[c]] = owen_digits_exact(digits, bases[c], ks[c], inv_bk[c], keys[c],
+                                                idx[r])
+
+
+@jit
+def index_rows_hashed(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
+    """As :func:`index_rows_exact`, for bases above 64."""
+    for r in range(lo, hi):
+        for c in range(cols.size):
+            _index_digits(idx[r], bases[c], ks[c], digits)
+            out[r, cols[c]] = owen_digits_hashed(digits, bases[c], ks[c], inv_bk[c], keys[c],
+                                                 idx[r])
+
+
+@jit
+def point_rows_base2(lo, hi, x, cols, keys, out):
+    """``out[r, j]`` = scrambled ``x[r, j]`` in base 2, for the columns ``j`` in ``cols``."""
+    for r in range(lo, hi):
+        for c in range(cols.size):
+            j = cols[c]
+            out[r, j] = word_to_unit(owen2_word(unit_to_word(x[r, j]), keys[c]))
+
+
+@jit
+def point_rows_exact(lo, hi, x, cols, bases, ks, inv_bk, keys, out, digits):
+    """``out[r, j]`` = scrambled ``x[r, j]`` in base ``bases[c] <= 64``, ``j = cols[c]``."""
+    for r in range(lo, hi):
+        for c in range(cols.size):
+            j = cols[c]
+            extra = _point_digits(x[r, j], bases[c], ks[c], digits)
+            out[r, j] = owen_digits_exact(digits, bases[c], ks[c], inv_bk[c], keys[c], extra)
+
+
+@jit
+def point_rows_hashed(lo, hi, x, cols, bases, ks, inv_bk, keys, out, digits):
+    """As :func:`point_rows_exact`, for bases above 64."""
+    for r in range(lo, hi):
+        for c in range(cols.size):
+            j = cols[c]
+            extra = _point_digits(x[r, j], bases[c], ks[c], digits)
+            out[r, j] = owen_digits_hashed(digits, bases[c], ks[c], inv_bk[c], keys[c], extra)
+
+
+# Coordinates per chunk of run_chunks: a base-3 coordinate costs some 130 hashes, so a
+# chunk is milliseconds of work, and a call's dispatch is negligible beside it.
+_CHUNK_VALUES = 1 << 14
+
+
+_INDEX_KERNELS = (index_rows_base2, index_rows_exact, index_rows_hashed)
+_POINT_KERNELS = (point_rows_base2, point_rows_exact, point_rows_hashed)
+
+
+def _run_modes(n: int, d: int, bases, ks, inv, keys, cols, kernels, data, out):
+    """Fill ``out`` for rows 0..n-1: the base-2 columns by ``kernels[0]``, bases up to 64
+    by ``kernels[1]``, larger ones by ``kernels[2]``, chunk by chunk (the modes of a chunk
+    together, while its rows are in cache); only the kernels of the modes present are
+    called, and so compiled."""
+    two = bases == 2
+    base2 = (data, cols[two], keys[two], out) if two.any() else None
+    calls = []
+    for kernel, sel in ((kernels[1], ~two & (bases <= _EXACT_MAX_BASE)),
+                        (kernels[2], bases > _EXACT_MAX_BASE)):
+        if sel.any():
+            calls.append((kernel, (data, cols[sel], bases[sel], ks[sel], inv[sel],
+                                   keys[sel], out)))
+
+    def chunk(lo, hi):
+        if base2 is not None:
+            kernels[0](lo, hi, *base2)
+        if calls:
+            digits = np.empty(64, np.int64)
+            for kernel, args in calls:
+                kernel(lo, hi, *args, digits)
+
+    run_chunks(chunk, n, max(1, _CHUNK_VALUES // max(d, 1)))
+
+
+def scramble_index_rows(idx, bases, ks, inv, keys, out, col0: int = 0) -> None:
+    """``out[r, col0 + j]`` = Owen-scrambled radical inverse of ``idx[r]`` in
+    ``bases[j]`` (``plan`` gives ks, inv and keys; ``out`` C-contiguous float64)."""
+    cols = np.arange(col0, col0 + bases.size, dtype=np.int64)
+    _run_modes(idx.size, bases.size, bases, ks, inv, keys, cols, _INDEX_KERNELS,
+               np.ascontiguousarray(idx, dtype=np.int64), out)
+
+
+def scramble_point_rows(x, bases, ks, inv, keys, out) -> None:
+    """``out[r, j]`` = Owen-scrambled ``x[r, j]`` in base ``bases[j]``."""
+    cols = np.arange(bases.size, dtype=np.int64)
+    _run_modes(x.shape[0], bases.size, bases, ks, inv, keys, cols, _POINT_KERNELS, x, out)
 
 
 def plan(bases: np.ndarray, key: np.uint64, dims: np.ndarray):
@@ -222,16 +335,8 @@ def plan(bases: np.ndarray, key: np.uint64, dims: np.ndarray):
 
 
 def dimension_keys(key, dims) -> np.ndarray:
-    """The scrambling seed of each dimension: ``hash(key, dim)``."""
-    return _keys_of(np.uint64(key), np.ascontiguousarray(dims, dtype=np.int64))
-
-
-@jit
-def _keys_of(key, dims):
-    out = np.empty(dims.size, np.uint64)
-    for j in range(dims.size):
-        out[j] = hash2(key, dims[j])
-    return out
+    """The scrambling seed of each dimension: ``hash(key, dim)`` (in NumPy: no kernel)."""
+    return hash2_array(np.uint64(key), np.asarray(dims, dtype=np.int64))
 
 
 def halton_rows(start: int, n: int, d_ri: int, key, out: np.ndarray, col0: int,
@@ -243,18 +348,23 @@ def halton_rows(start: int, n: int, d_ri: int, key, out: np.ndarray, col0: int,
     ``i / n``, is scrambled in base 2 too, so every coordinate of every point is uniform.
     """
     key = np.uint64(key)
+    # the kernels take C-contiguous arrays only (one signature): a view is filled by copy
+    direct = out.flags.c_contiguous and out.flags.writeable
+    target = out if direct else np.array(out, order="C")
     if hammersley_n:
         first = (np.arange(start, start + n) / hammersley_n)[:, None]
         scrambled = np.empty_like(first)
         two = np.array([2], np.int64)
         ks, inv, keys = plan(two, key, np.array([0]))
-        owen_point_rows(first, two, ks, inv, keys, scrambled)
-        out[:, 0] = scrambled[:, 0]
+        scramble_point_rows(first, two, ks, inv, keys, scrambled)
+        target[:, 0] = scrambled[:, 0]
     if d_ri:
         bases = primes(d_ri)
         ks, inv, keys = plan(bases, key, np.arange(col0, col0 + d_ri))
-        owen_index_rows(np.arange(start, start + n, dtype=np.int64), bases, ks, inv, keys,
-                        out, col0)
+        scramble_index_rows(np.arange(start, start + n, dtype=np.int64), bases, ks, inv,
+                            keys, target, col0)
+    if not direct:
+        out[...] = target
 
 
 def _as_bases(base, d: int) -> np.ndarray:
@@ -335,7 +445,7 @@ def owen_scramble(points_or_indices, *, seed=None, base=2) -> np.ndarray:
         out = np.empty((idx.size, bases.size))
         ks, inv, keys = plan(bases, key, np.arange(bases.size))
         if idx.size:
-            owen_index_rows(idx, bases, ks, inv, keys, out, 0)
+            scramble_index_rows(idx, bases, ks, inv, keys, out)
         return out[:, 0] if scalar else out
     if arr.ndim != 2:
         raise ValueError(
@@ -349,5 +459,7 @@ def owen_scramble(points_or_indices, *, seed=None, base=2) -> np.ndarray:
     ks, inv, keys = plan(bases, key, np.arange(bases.size))
     out = np.empty_like(x)
     if x.size:
-        owen_point_rows(x, bases, ks, inv, keys, out)
+        x = np.ascontiguousarray(x)
+        # a read-only input would compile the kernels for a second argument type
+        scramble_point_rows(x if x.flags.writeable else x.copy(), bases, ks, inv, keys, out)
     return out

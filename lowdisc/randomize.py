@@ -33,7 +33,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ._hash import bounded, hash2
+from ._hash import bounded, hash2, hash2_array
 from ._jit import jit
 from ._seed import as_key, as_seed_sequence
 from ._validate import as_int, as_points, check_output_size
@@ -235,18 +235,24 @@ def padded_replications(basis, dims: int, *, seed=None, r: int | None = None) ->
 
 
 @jit
-def _uniform_permutation(key, n):
-    """A uniform random permutation of {0..n-1}: Fisher–Yates with hashed draws."""
-    p = np.arange(n)
-    for t in range(n - 1, 0, -1):
+def _fisher_yates(key, p):
+    """Permute ``p`` in place by Fisher–Yates with hashed draws (a uniform permutation)."""
+    for t in range(p.size - 1, 0, -1):
         u = bounded(hash2(key, t), t + 1)
         p[t], p[u] = p[u], p[t]
+
+
+def _uniform_permutation(key, n: int) -> np.ndarray:
+    """A uniform random permutation of {0..n-1} (the array made here: the kernel
+    compiles no allocation)."""
+    p = np.arange(n, dtype=np.int64)
+    _fisher_yates(np.uint64(key), p)
     return p
 
 
 def _subkey(key, a: int) -> np.uint64:
     """An independent key for part ``a`` of a randomization (block, shifts, ...)."""
-    return np.uint64(hash2(np.uint64(key), np.uint64(a)))
+    return hash2_array(key, a)[0]
 
 
 def _as_blocks(blocks) -> list[np.ndarray]:

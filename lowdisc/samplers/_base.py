@@ -1,10 +1,11 @@
 """The sampler base class: validation and bookkeeping shared by every family.
 
 A sampler hands out per-pixel sample streams. Sample ``index`` of pixel ``pixel`` in
-dimension ``dim`` is a pure function of ``(seed, pixel, index, dim)`` computed by a jitted
-kernel row by row, so a value never depends on which other samples are asked for with it,
-nor on their order, batch size or thread count, and asking for fewer dimensions gives a
-prefix of the same values.
+dimension ``dim`` is a pure function of ``(seed, pixel, index, dim)`` computed by a serial
+jitted kernel row by row, on chunks of rows that :func:`lowdisc._threads.run_chunks`
+spreads over threads, so a value never depends on which other samples are asked for with
+it, nor on their order, batch size or thread count, and asking for fewer dimensions gives
+a prefix of the same values.
 
 The ``spp`` samples of a pixel form ``replications`` independent groups of ``m``
 samples each (sample ``index`` belongs to group ``index // m``), so a renderer can form the
@@ -24,6 +25,15 @@ from ..primes import MAX_DIMENSION
 __all__ = ["Sampler"]
 
 _MAX_INDEX = 2**63 - 1
+# Samples per chunk of run_chunks, in coordinates: enough work per kernel call that its
+# dispatch is negligible, few enough that two threads share a renderer's batch.
+_CHUNK_VALUES = 1 << 15
+
+
+def chunk_rows(dims: int) -> int:
+    """Rows per kernel call for ``dims`` coordinates a row (a function of ``dims`` only,
+    so chunks, like the values, never depend on the thread count)."""
+    return max(1, _CHUNK_VALUES // max(dims, 1))
 
 
 def _as_index_array(x, name: str) -> np.ndarray:
@@ -36,7 +46,10 @@ def _as_index_array(x, name: str) -> np.ndarray:
         raise ValueError(f"{name} must be non-negative; its minimum is {arr.min()}")
     if arr.dtype == np.uint64 and arr.size and arr.max() > _MAX_INDEX:
         raise ValueError(f"{name} must be below 2**63; its maximum is {arr.max()}")
-    return np.asarray(arr, dtype=np.int64, order="C")
+    arr = np.asarray(arr, dtype=np.int64, order="C")
+    # a read-only array (a broadcast, a caller's frozen array) would type the kernels
+    # again: one signature per kernel
+    return arr if arr.flags.writeable else arr.copy()
 
 
 class Sampler(ABC):

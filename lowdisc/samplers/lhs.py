@@ -10,11 +10,11 @@ hypercube variant of the Monte Carlo path tracer (Section 6.1).
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from .._hash import hash2, hash3, permute, to_unit
 from .._jit import jit
-from ._base import Sampler
+from .._threads import run_chunks
+from ._base import Sampler, chunk_rows
 
 __all__ = ["LatinHypercubeSampler"]
 
@@ -22,10 +22,10 @@ _ONE_MINUS_EPS = 1.0 - 2.0**-53
 _JITTER = np.uint64(0x5851F42D4C957F2D)  # separates the jitter's hash from the strata's
 
 
-@jit(parallel=True)
-def _lhs_rows(key, m, pixel, index, out):
-    n, d = out.shape
-    for r in prange(n):
+@jit
+def _lhs_rows(lo, hi, key, m, pixel, index, out):
+    d = out.shape[1]
+    for r in range(lo, hi):
         rep = index[r] // m
         j = index[r] - rep * m
         row_key = hash3(key, pixel[r], rep)
@@ -77,4 +77,5 @@ class LatinHypercubeSampler(Sampler):
         super().__init__(spp=spp, seed=seed, m=m)
 
     def _fill(self, pixel, index, out):
-        _lhs_rows(self.key, self.m, pixel, index, out)
+        run_chunks(_lhs_rows, out.shape[0], chunk_rows(out.shape[1]), self.key, self.m,
+                   pixel, index, out)

@@ -7,19 +7,18 @@ each sample is its own replication (``replications == spp``).
 
 from __future__ import annotations
 
-from numba import prange
-
 from .._hash import hash2, hash3, to_unit
 from .._jit import jit
-from ._base import Sampler
+from .._threads import run_chunks
+from ._base import Sampler, chunk_rows
 
 __all__ = ["MonteCarloSampler"]
 
 
-@jit(parallel=True)
-def _mc_rows(key, pixel, index, out):
-    n, d = out.shape
-    for r in prange(n):
+@jit
+def _mc_rows(lo, hi, key, pixel, index, out):
+    d = out.shape[1]
+    for r in range(lo, hi):
         h = hash3(key, pixel[r], index[r])
         for j in range(d):
             out[r, j] = to_unit(hash2(h, j))
@@ -54,4 +53,4 @@ class MonteCarloSampler(Sampler):
         super().__init__(spp=spp, seed=seed, m=1)
 
     def _fill(self, pixel, index, out):
-        _mc_rows(self.key, pixel, index, out)
+        run_chunks(_mc_rows, out.shape[0], chunk_rows(out.shape[1]), self.key, pixel, index, out)

@@ -21,12 +21,12 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from .._hash import hash2, hash3, mix64, permute
 from .._jit import jit
+from .._threads import run_chunks
 from ..owen import lk_scramble, reverse32
-from ._base import Sampler
+from ._base import Sampler, chunk_rows
 
 __all__ = ["OwenSampler"]
 
@@ -56,10 +56,10 @@ def _scrambled_unit(reversed_word, seed, low):
     return np.float64((top << np.uint64(21)) | low) * _TWO_M53
 
 
-@jit(parallel=True)
-def _owen_rows(key, m, directions, pixel, index, out):
-    n, d = out.shape
-    for r in prange(n):
+@jit
+def _owen_rows(lo, hi, key, m, directions, pixel, index, out):
+    d = out.shape[1]
+    for r in range(lo, hi):
         rep = index[r] // m
         j = index[r] - rep * m
         row_key = hash3(key, pixel[r], rep)
@@ -117,4 +117,5 @@ class OwenSampler(Sampler):
         super().__init__(spp=spp, seed=seed, m=m)
 
     def _fill(self, pixel, index, out):
-        _owen_rows(self.key, self.m, _SOBOL2_REVERSED, pixel, index, out)
+        run_chunks(_owen_rows, out.shape[0], chunk_rows(out.shape[1]), self.key,
+                   self.m, _SOBOL2_REVERSED, pixel, index, out)

@@ -23,46 +23,78 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from numba import prange
 
 from .._hash import hash2, hash3, permute, to_unit
 from .._jit import jit
+from .._threads import run_chunks
 from .._validate import as_choice, check_output_size
-from ..lattices import fibonacci, fibonacci_lattice
-from ._base import Sampler
+from ..lattices import fibonacci
+from ._base import Sampler, chunk_rows
 
 __all__ = ["PaddedSampler", "LatinSupercubeSampler", "ShiftedLatinSupercubeSampler", "BASES"]
 
 #: The 2-D basis patterns the padding samplers accept.
 BASES = ("hammersley", "fibonacci")
 _ONE_MINUS_EPS = 1.0 - 2.0**-53
-_PERMUTE_NONE, _PERMUTE_PER_REPLICATION, _PERMUTE_ONCE = 0, 1, 2
 _FIBONACCI = [fibonacci(k) for k in range(3, 47)]
 _SHIFT = np.uint64(0xD1B54A32D192ED03)
 
 
-@jit(parallel=True)
-def _basis_rows(key, m, basis, permute_mode, shifted, pixel, index, out):
-    n, d = out.shape
-    for r in prange(n):
+@jit
+def _shift(v, shift_key, dim):
+    """``v`` shifted modulo 1 by the uniform number of ``(shift_key, dim)``, below 1."""
+    v += to_unit(hash2(shift_key, dim))
+    if v >= 1.0:
+        v -= 1.0
+    return min(v, _ONE_MINUS_EPS)
+
+
+# One kernel per sampler, so a first call compiles only its own. Permutations are keyed
+# per (pixel, replication) (lss) or per pixel only (lss-cp: permuted once, rep = -1),
+# shifts per (pixel, replication); the two never share a key.
+
+
+@jit
+def _shifted_rows(lo, hi, key, m, basis, pixel, index, out):
+    """``rqmc-padded``: basis row ``j`` in every group, each group shifted."""
+    d = out.shape[1]
+    for r in range(lo, hi):
         rep = index[r] // m
         j = index[r] - rep * m
-        p = pixel[r]
-        # Permutations are keyed per (pixel, replication) or per pixel only (lss-cp:
-        # permuted once), shifts per (pixel, replication); the two never share a key.
-        perm_key = hash3(key, p, rep if permute_mode == _PERMUTE_PER_REPLICATION else -1)
-        shift_key = hash3(key ^ _SHIFT, p, rep)
+        shift_key = hash3(key ^ _SHIFT, pixel[r], rep)
+        for dim in range(d):
+            out[r, dim] = _shift(basis[j, dim & 1], shift_key, dim)
+
+
+@jit
+def _permuted_rows(lo, hi, key, m, basis, pixel, index, out):
+    """``lss``: rows permuted per (pixel, replication, group), not shifted."""
+    d = out.shape[1]
+    for r in range(lo, hi):
+        rep = index[r] // m
+        j = index[r] - rep * m
+        perm_key = hash3(key, pixel[r], rep)
         row = j
         for dim in range(d):
-            c = dim & 1
-            if c == 0 and permute_mode != _PERMUTE_NONE:
+            if dim & 1 == 0:
                 row = permute(j, m, hash2(perm_key, dim >> 1))
-            v = basis[row, c]
-            if shifted:
-                v += to_unit(hash2(shift_key, dim))
-                if v >= 1.0:
-                    v -= 1.0
-            out[r, dim] = min(v, _ONE_MINUS_EPS)
+            out[r, dim] = min(basis[row, dim & 1], _ONE_MINUS_EPS)
+
+
+@jit
+def _permuted_shifted_rows(lo, hi, key, m, basis, pixel, index, out):
+    """``lss-cp``: rows permuted once per (pixel, group), then shifted per replication."""
+    d = out.shape[1]
+    for r in range(lo, hi):
+        rep = index[r] // m
+        j = index[r] - rep * m
+        perm_key = hash3(key, pixel[r], -1)
+        shift_key = hash3(key ^ _SHIFT, pixel[r], rep)
+        row = j
+        for dim in range(d):
+            if dim & 1 == 0:
+                row = permute(j, m, hash2(perm_key, dim >> 1))
+            out[r, dim] = _shift(basis[row, dim & 1], shift_key, dim)
 
 
 def _hammersley2(m: int) -> np.ndarray:
@@ -75,12 +107,18 @@ def _hammersley2(m: int) -> np.ndarray:
     return np.column_stack([np.arange(m) / m, rev / 2.0**32])
 
 
+def _fibonacci2(m: int) -> np.ndarray:
+    """The Fibonacci lattice (i/F_k, {i F_{k-1}/F_k}) for m = F_k, equal to
+    ``fibonacci_lattice(k)``: both round the exact quotient k / m correctly (NumPy's
+    division here, so the sampler compiles no lattice kernel)."""
+    z = _FIBONACCI[_FIBONACCI.index(m) - 1] if m > 2 else 1
+    i = np.arange(m, dtype=np.int64)
+    return np.column_stack([i / m, (i * z % m) / m])  # i z < 2**62: no overflow
+
+
 @lru_cache(maxsize=32)
 def _basis(kind: str, m: int) -> np.ndarray:
-    if kind == "hammersley":
-        b = _hammersley2(m)
-    else:
-        b = fibonacci_lattice(_FIBONACCI.index(m) + 3)
+    b = _hammersley2(m) if kind == "hammersley" else _fibonacci2(m)
     b.setflags(write=False)
     return b
 
@@ -99,8 +137,7 @@ def _check_basis(basis, m: int) -> str:
 
 class _BasisSampler(Sampler):
     max_dims = 2**31 - 1
-    _permute = _PERMUTE_NONE
-    _shifted = 1
+    _kernel = staticmethod(_shifted_rows)
 
     def __init__(self, *, spp: int, seed=None, m: int | None = None,
                  basis: str = "hammersley") -> None:
@@ -110,8 +147,8 @@ class _BasisSampler(Sampler):
         check_output_size(self.m, 4, what="sampler basis", hint="use a smaller m or spp")
 
     def _fill(self, pixel, index, out):
-        _basis_rows(self.key, self.m, _basis(self.basis, self.m), self._permute, self._shifted,
-                    pixel, index, out)
+        run_chunks(self._kernel, out.shape[0], chunk_rows(out.shape[1]), self.key, self.m,
+                   _basis(self.basis, self.m), pixel, index, out)
 
 
 class PaddedSampler(_BasisSampler):
@@ -183,8 +220,7 @@ class LatinSupercubeSampler(_BasisSampler):
     """
 
     name = "lss"
-    _permute = _PERMUTE_PER_REPLICATION
-    _shifted = 0
+    _kernel = staticmethod(_permuted_rows)
 
     def __init__(self, *, spp: int, seed=None) -> None:
         super().__init__(spp=spp, seed=seed)
@@ -219,4 +255,4 @@ class ShiftedLatinSupercubeSampler(_BasisSampler):
     """
 
     name = "lss-cp"
-    _permute = _PERMUTE_ONCE
+    _kernel = staticmethod(_permuted_shifted_rows)
