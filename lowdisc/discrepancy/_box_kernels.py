@@ -8,7 +8,8 @@ intervals may wrap around.
 The x-strips are the runs of consecutive points in x order: a run ``i..j`` is the
 point set of the open strip between its neighbours ``x_(i-1)`` and ``x_(j+1)`` (or the
 faces) and of the closed strip ``[x_(i), x_(j)]``; on the torus the runs are circular.
-For each start ``i`` (in parallel) the run grows one point at a time, its y values kept
+For each start ``i`` (the starts spread over threads by
+:func:`lowdisc._threads.run_chunks`) the run grows one point at a time, its y values kept
 sorted by insertion, and for each run the best y-interval is a maximum-subarray scan
 (Kadane) over the sorted y values: with :math:`\\varphi_k = w y_k - k/n`,
 
@@ -38,12 +39,10 @@ References
 
 from __future__ import annotations
 
-import numba
 import numpy as np
-from numba import prange
 
 from .._jit import jit
-from ._common import few_threads
+from .._threads import run_chunks
 
 
 @jit(inline="always")
@@ -90,16 +89,15 @@ def _scan(ys, m, w_open, w_closed, n_norm):
     return open_best + inv, closed_open + inv, closed_best + inv, inner_best + inv
 
 
-@jit(inline="always")
 def _max_gap(xs, circular):
     n = xs.shape[0]
     best = (xs[0] + 1.0 - xs[n - 1]) if circular else max(xs[0], 1.0 - xs[n - 1])
-    for i in range(1, n):
-        best = max(best, xs[i] - xs[i - 1])
+    if n > 1:
+        best = max(best, float(np.max(xs[1:] - xs[:-1])))
     return best
 
 
-@jit(inline="always")
+@jit
 def _extreme_from(xs, ys, i, best):
     # The best box whose x-run starts at point i (in x order).
     n = xs.shape[0]
@@ -116,7 +114,7 @@ def _extreme_from(xs, ys, i, best):
     return best
 
 
-@jit(inline="always")
+@jit
 def _torus_from(xs, ys, i, best):
     # The best torus box whose circular x-run starts at point i.
     n = xs.shape[0]
@@ -138,44 +136,46 @@ def _torus_from(xs, ys, i, best):
     return best
 
 
-@jit(inline="always")
 def _start(xs, floor, circular):
     # A point alone in a vanishing closed box gives 1/n; an empty strip its width.
     return max(floor, 1.0 / xs.shape[0], _max_gap(xs, circular))
 
 
-@jit(parallel=True)
-def extreme2d_parallel(xs, ys, floor):
-    n = xs.shape[0]
-    start = _start(xs, floor, False)
-    found = np.empty(n)
-    for i in prange(n):
-        found[i] = _extreme_from(xs, ys, i, start)
-    return found.max()
+@jit
+def extreme_starts(lo, hi, xs, ys, start):
+    """The best box over the x-runs starting at points lo..hi-1 (at least ``start``)."""
+    best = start
+    for i in range(lo, hi):
+        best = max(best, _extreme_from(xs, ys, i, start))
+    return best
 
 
-@jit(parallel=True)
-def torus2d_parallel(xs, ys, floor):
-    n = xs.shape[0]
-    start = _start(xs, floor, True)
-    found = np.empty(n)
-    for i in prange(n):
-        found[i] = _torus_from(xs, ys, i, start)
-    return found.max()
+@jit
+def torus_starts(lo, hi, xs, ys, start):
+    """The best torus box over the circular x-runs starting at points lo..hi-1."""
+    best = start
+    for i in range(lo, hi):
+        best = max(best, _torus_from(xs, ys, i, start))
+    return best
 
 
 # From this many points the O(n**3) scans outweigh waking the other threads.
 PARALLEL_POINTS = 200
 
 
+def _over_starts(kernel, xs, ys, start, chunk):
+    n = xs.shape[0]
+    threads = 1 if n < PARALLEL_POINTS else None
+    return max(run_chunks(kernel, n, chunk, xs, ys, float(start), threads=threads))
+
+
 def extreme2d(xs, ys, floor):
     """Extreme discrepancy of points sorted by x (``xs`` ascending, ``ys`` alike)."""
     # The run from point i costs ~(n - i)**2: hand the starts out one at a time.
-    with few_threads(xs.shape[0] < PARALLEL_POINTS), numba.parallel_chunksize(1):
-        return extreme2d_parallel(xs, ys, floor)
+    return _over_starts(extreme_starts, xs, ys, _start(xs, floor, False), 1)
 
 
 def torus2d(xs, ys, floor):
     """Torus discrepancy of points sorted by x (``xs`` ascending, ``ys`` alike)."""
-    with few_threads(xs.shape[0] < PARALLEL_POINTS):
-        return torus2d_parallel(xs, ys, floor)
+    # Every circular run costs about the same: a few starts per chunk.
+    return _over_starts(torus_starts, xs, ys, _start(xs, floor, True), 8)

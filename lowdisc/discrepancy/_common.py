@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-
-import numba
 import numpy as np
 
 from .._validate import as_points
@@ -40,18 +37,3 @@ def finish(values, batched: bool):
     """One float for a single point set, an array of shape (r,) for a batch."""
     out = np.asarray(values, dtype=np.float64)
     return out if batched else float(out[0])
-
-
-@contextmanager
-def few_threads(small: bool):
-    """Run the block on one Numba thread when ``small`` (waking the other threads costs
-    more than small work, and much more on a busy machine); otherwise unchanged."""
-    if not small:
-        yield
-        return
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)

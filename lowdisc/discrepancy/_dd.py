@@ -111,6 +111,20 @@ def dd_less(ah, al, bh, bl):
     return ah < bh or (ah == bh and al < bl)
 
 
+def dd_sum(row_hi, row_lo) -> tuple[float, float]:
+    """The double-double sum, in index order, of ``row_hi[i] + row_lo[i]`` (Python
+    floats: the few partial sums of a kernel need no compiled loop)."""
+    h = 0.0
+    l = 0.0
+    for a, b in zip(row_hi.tolist(), row_lo.tolist(), strict=True):
+        s = h + a  # TwoSum(h, a)
+        bb = s - h
+        l += ((h - (s - bb)) + (a - bb)) + b
+        h = s + l  # Fast2Sum(s, l)
+        l = l - (h - s)
+    return h, l
+
+
 def to_fraction(hi: float, lo: float) -> Fraction:
     """The exact rational value of ``hi + lo``."""
     return Fraction(hi) + Fraction(lo)

@@ -24,7 +24,8 @@ tie.
 
 Three dimensions: for each prefix of the points in the order of the first coordinate
 the same sweep runs over the prefix's other two coordinates, with volumes scaled by
-the bounding first coordinate: O(n**2.5), in parallel over the prefixes.
+the bounding first coordinate: O(n**2.5), the prefixes spread over threads
+(:func:`lowdisc._threads.run_chunks`).
 
 The values are computed as ``a1 * a2 - c / n`` (``(a1 * a2) * a3 - c / n`` in three
 dimensions), the formula a brute-force enumeration uses, so for dyadic points the two
@@ -41,9 +42,9 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from .._jit import jit
+from .._threads import run_chunks
 
 
 @jit
@@ -57,7 +58,7 @@ def star1d(xs):
     return best
 
 
-@jit(inline="always")
+@jit
 def _build_hull(G, cnt, sign, lo, hi, hull):
     # Upper hull of the points (G[k], sign * cnt[k]), lo <= k < hi, G non-decreasing;
     # returns its length (vertex indices in hull[lo:lo + length]). Of points with equal
@@ -85,7 +86,7 @@ def _build_hull(G, cnt, sign, lo, hi, hull):
     return length
 
 
-@jit(inline="always")
+@jit
 def _add_suffix(start, size, block, cnt, lazy, dirty):
     # cnt[k] += 1 for start <= k < size: the block holding start is updated in place
     # (its hull is rebuilt when next needed), the later blocks shift their offsets.
@@ -100,9 +101,10 @@ def _add_suffix(start, size, block, cnt, lazy, dirty):
 
 
 @jit
-def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
+def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
     """``(delta_plus, delta_minus)`` of the points ``(ax[i], ay[i])`` (``ax`` sorted
-    ascending), with box volumes ``scale * a1 * a2`` and counts divided by ``n_norm``.
+    ascending, ``order[:len(ay)]`` the stable argsort of ``ay``), with box volumes
+    ``scale * a1 * a2`` and counts divided by ``n_norm``.
 
     Values at or below ``floor`` (a known lower bound of the caller's maximum) need not
     be found: blocks whose bound does not exceed the best value so far are skipped, and
@@ -110,7 +112,6 @@ def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
     """
     m = ax.shape[0]
     size_p = m + 1  # positions 0..m-1 and the top, a2 = 1
-    order = np.argsort(ay, kind="mergesort")
     G = np.empty(size_p)
     for k in range(m):
         G[k] = ay[order[k]]
@@ -136,6 +137,9 @@ def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
     dirty_m = np.ones(nb, np.bool_)
     best_p = floor
     best_m = floor
+    # The hull's sign as int64, not a literal: one compile of _build_hull.
+    minus_one = np.int64(-1)
+    one = np.int64(1)
     for r in range(m + 1):
         a = ax[r] if r < m else 1.0
         s = scale_plus * a
@@ -147,7 +151,7 @@ def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
             if s * G[hi - 1] - (cnt_p[lo] + off) / n_norm <= best_p:
                 continue
             if dirty_p[b]:
-                hlen_p[b] = _build_hull(G, cnt_p, -1, lo, hi, hull_p)
+                hlen_p[b] = _build_hull(G, cnt_p, minus_one, lo, hi, hull_p)
                 ptr_p[b] = 0
                 dirty_p[b] = False
             length = hlen_p[b]
@@ -178,7 +182,7 @@ def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
             if (cnt_m[hi - 1] + off) / n_norm - s * G[lo] <= best_m:
                 continue
             if dirty_m[b]:
-                hlen_m[b] = _build_hull(G, cnt_m, 1, lo, hi, hull_m)
+                hlen_m[b] = _build_hull(G, cnt_m, one, lo, hi, hull_m)
                 ptr_m[b] = hlen_m[b] - 1
                 dirty_m[b] = False
             q = ptr_m[b]
@@ -196,32 +200,29 @@ def star2d_core(ax, ay, n_norm, scale_plus, scale_minus, floor):
     return best_p, best_m
 
 
-@jit
 def star2d(x):
-    """Exact star discrepancy of two-dimensional points."""
-    order = np.argsort(x[:, 0], kind="mergesort")
-    ax = x[order, 0].copy()
-    ay = x[order, 1].copy()
-    p, m = star2d_core(ax, ay, x.shape[0], 1.0, 1.0, 0.0)
+    """Exact star discrepancy of two-dimensional points (the sorts in NumPy: a stable
+    sort is one permutation, whichever algorithm finds it)."""
+    x = np.ascontiguousarray(x)
+    ox = np.argsort(x[:, 0], kind="stable")
+    ax = x[ox, 0]
+    ay = x[ox, 1]
+    p, m = star2d_core(ax, ay, np.argsort(ay, kind="stable"), np.int64(x.shape[0]), 1.0, 1.0,
+                       0.0)
     return max(p, m)
 
 
-@jit(parallel=True)
-def star3d(x, floor):
-    """Exact star discrepancy of three-dimensional points (prefixes in parallel), given
-    a lower bound ``floor`` of it (e.g. from the two-dimensional projections)."""
+@jit
+def star3d_prefixes(lo, hi, x, xs, rank, oy, oz, floor, plus, minus):
+    """Prefixes lo <= q < hi of the three-dimensional sweep: the first q points in x
+    order give D+ with a1 = x_(q) (1 for q = n) and D- with a1 = x_(q - 1), the
+    prefix's bounding first coordinate. ``oy`` orders the points by y, ``oz`` by z and
+    then y, so that filtered to a prefix they give its points by y and the stable
+    argsort of their z."""
     n = x.shape[0]
-    ox = np.argsort(x[:, 0], kind="mergesort")
-    xs = x[ox, 0].copy()
-    rank = np.empty(n, np.int64)
-    for i in range(n):
-        rank[ox[i]] = i
-    oy = np.argsort(x[:, 1], kind="mergesort")
-    plus = np.empty(n + 1)
-    minus = np.full(n + 1, -np.inf)
-    for q in prange(n + 1):
-        # The first q points in x order, by increasing y: D+ with a1 = x_(q) (1 for
-        # q = n) and D- with a1 = x_(q - 1), the prefix's bounding first coordinate.
+    at = np.empty(n, np.int64)
+    order = np.empty(n, np.int64)
+    for q in range(lo, hi):
         ay = np.empty(q)
         az = np.empty(q)
         t = 0
@@ -230,11 +231,43 @@ def star3d(x, floor):
             if rank[i] < q:
                 ay[t] = x[i, 1]
                 az[t] = x[i, 2]
+                at[i] = t
+                t += 1
+        t = 0
+        for k in range(n):
+            i = oz[k]
+            if rank[i] < q:
+                order[t] = at[i]
                 t += 1
         sp = xs[q] if q < n else 1.0
         sm = xs[q - 1] if q > 0 else 0.0
-        p, m = star2d_core(ay, az, n, sp, sm, floor)
+        p, m = star2d_core(ay, az, order, n, sp, sm, floor)
         plus[q] = p
         if q > 0:
             minus[q] = m
+
+
+# Prefixes per chunk of the three-dimensional sweep, and the size below which it runs on
+# one thread (waking others costs more than the work).
+_PREFIX_CHUNK = 32
+_PARALLEL_STAR3 = 256
+
+
+def star3d(x, floor):
+    """Exact star discrepancy of three-dimensional points (prefixes on threads), given
+    a lower bound ``floor`` of it (e.g. from the two-dimensional projections)."""
+    x = np.ascontiguousarray(x)
+    n = x.shape[0]
+    ox = np.argsort(x[:, 0], kind="stable")
+    xs = x[ox, 0]
+    rank = np.empty(n, np.int64)
+    rank[ox] = np.arange(n)
+    oy = np.argsort(x[:, 1], kind="stable")
+    at_y = np.empty(n, np.int64)
+    at_y[oy] = np.arange(n)
+    oz = np.lexsort((at_y, x[:, 2]))
+    plus = np.empty(n + 1)
+    minus = np.full(n + 1, -np.inf)
+    run_chunks(star3d_prefixes, n + 1, _PREFIX_CHUNK, x, xs, rank, oy, oz, float(floor),
+               plus, minus, threads=1 if n < _PARALLEL_STAR3 else None)
     return max(floor, plus.max(), minus.max())

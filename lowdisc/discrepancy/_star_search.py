@@ -18,7 +18,7 @@ refinements of Gnewuch, Wahlström and Winzen [2]_:
 
 Each (restart, half) is one task with its randomness hashed from the seed's key and
 the task and iteration numbers, so the bound does not depend on the thread count; the
-tasks run on a thread pool (the kernel releases the GIL). An evaluation costs O(n d).
+tasks are spread over threads (the kernel releases the GIL). An evaluation costs O(n d).
 
 References
 ----------
@@ -31,30 +31,24 @@ References
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
-import numba
 import numpy as np
 
 from .._hash import bounded, hash4, to_unit
 from .._jit import jit
+from .._threads import run_chunks
 
 
-@jit
 def coordinate_grids(x):
-    """Per coordinate, the sorted distinct values and 1: ``(grid (d, n + 1), sizes)``."""
+    """Per coordinate, the sorted distinct values below 1, then 1:
+    ``(grid (d, n + 1), sizes)`` (the rest of each row is 1)."""
     n, d = x.shape
     grid = np.ones((d, n + 1))
     sizes = np.empty(d, np.int64)
     for k in range(d):
-        v = np.sort(x[:, k])
-        t = 0
-        for i in range(n):
-            if v[i] < 1.0 and (t == 0 or v[i] != grid[k, t - 1]):
-                grid[k, t] = v[i]
-                t += 1
-        grid[k, t] = 1.0
-        sizes[k] = t + 1
+        v = np.unique(x[:, k])
+        v = v[v < 1.0]
+        grid[k, :v.size] = v
+        sizes[k] = v.size + 1
     return grid, sizes
 
 
@@ -136,12 +130,12 @@ def _evaluate(x, grid, idx, a, plus, order, outside):
 _MOVE, _ORDER, _PROBE, _PROBE_MOVE, _START = 0, 1, 2, 3, 4
 
 
-@jit(inline="always")
+@jit
 def _rand(key, task, purpose, counter, k):
     return hash4(key, 8 * task + purpose, counter, k)
 
 
-@jit(inline="always")
+@jit
 def _move(idx, new, sizes, radius, key, task, purpose, counter):
     # Change up to three random coordinates by 1..radius grid steps either way.
     d = idx.shape[0]
@@ -156,6 +150,20 @@ def _move(idx, new, sizes, radius, key, task, purpose, counter):
 
 
 @jit
+def _median(v):
+    # np.median of an even count, (a + b) / 2 of the middle two, by insertion sort.
+    m = v.shape[0]
+    for i in range(1, m):
+        t = v[i]
+        j = i
+        while j > 0 and v[j - 1] > t:
+            v[j] = v[j - 1]
+            j -= 1
+        v[j] = t
+    return (v[m // 2 - 1] + v[m // 2]) / 2
+
+
+@jit
 def search(x, grid, sizes, iterations, key, task):
     """One search (task even: delta_plus, odd: delta_minus): the best value found."""
     n, d = x.shape
@@ -165,28 +173,30 @@ def search(x, grid, sizes, iterations, key, task):
     a = np.empty(d)
     outside = np.empty(n, np.int64)
     order = np.arange(d)
+    # Constants are passed as int64, not literals: one compile of _rand and _move.
+    zero = np.int64(0)
     # A random order of coordinates for growing open boxes (fixed per task).
     for k in range(d - 1, 0, -1):
-        j = bounded(_rand(key, task, _ORDER, 0, k), k + 1)
+        j = bounded(_rand(key, task, np.int64(_ORDER), zero, k), k + 1)
         order[k], order[j] = order[j], order[k]
     start_radius = max(1, n // 8)
     # The threshold starts at the median change of random moves.
     diffs = np.empty(32)
     for s in range(32):
         for k in range(d):
-            idx[k] = bounded(_rand(key, task, _PROBE, s, k), sizes[k])
+            idx[k] = bounded(_rand(key, task, np.int64(_PROBE), s, k), sizes[k])
         f0 = _evaluate(x, grid, idx, a, plus, order, outside)
-        _move(idx, new, sizes, start_radius, key, task, _PROBE_MOVE, s)
+        _move(idx, new, sizes, start_radius, key, task, np.int64(_PROBE_MOVE), s)
         diffs[s] = abs(_evaluate(x, grid, new, a, plus, order, outside) - f0)
-    threshold0 = np.median(diffs)
+    threshold0 = _median(diffs)
     for k in range(d):
-        idx[k] = bounded(_rand(key, task, _START, 0, k), sizes[k])
+        idx[k] = bounded(_rand(key, task, np.int64(_START), zero, k), sizes[k])
     cur = _evaluate(x, grid, idx, a, plus, order, outside)
     best = cur
     for it in range(iterations):
         left = 1.0 - it / iterations
         radius = max(1, int(start_radius * left))
-        _move(idx, new, sizes, radius, key, task, _MOVE, it)
+        _move(idx, new, sizes, radius, key, task, np.int64(_MOVE), it)
         f = _evaluate(x, grid, new, a, plus, order, outside)
         best = max(best, f)
         if f >= cur - threshold0 * left:
@@ -196,13 +206,18 @@ def search(x, grid, sizes, iterations, key, task):
     return best
 
 
+@jit
+def searches(lo, hi, x, grid, sizes, iterations, key):
+    """The best value of the searches (tasks) lo..hi-1."""
+    best = -np.inf
+    for task in range(lo, hi):
+        best = max(best, search(x, grid, sizes, iterations, key, task))
+    return best
+
+
 def threshold_accepting(x, grid, sizes, iterations, restarts, key):
     """The largest local discrepancy found by ``restarts`` searches of each half, the
-    searches spread over ``numba.get_num_threads()`` threads (the kernel releases the
-    GIL)."""
-    tasks = range(2 * restarts)
-    workers = min(numba.get_num_threads(), len(tasks))
-    if workers <= 1:
-        return max(search(x, grid, sizes, iterations, key, t) for t in tasks)
-    with ThreadPoolExecutor(workers) as pool:
-        return max(pool.map(lambda t: search(x, grid, sizes, iterations, key, t), tasks))
+    searches spread over threads (:func:`lowdisc._threads.run_chunks`; the kernel
+    releases the GIL)."""
+    return max(run_chunks(searches, 2 * restarts, 1, x, grid, sizes, np.int64(iterations),
+                          key))

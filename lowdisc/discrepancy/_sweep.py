@@ -14,9 +14,10 @@ form of Heinrich's algorithm [1]_ for two dimensions; d = 1 is the case v = 1.
 Everything is carried in double-double (u and v exactly, as 1 - x is inexact for
 x < 1/2): at n = 2**20 the pair sum is about 1e11 while n**2 D**2 is about 10, so ten
 digits of the discrepancy need some twenty-one of the sum. Runs of 4096 points are
-sorted one per thread, and the merges of each level above them run in parallel; each
-writes its own partial sum, and partial sums are added in a fixed order, so the result
-is the same for any thread count.
+sorted one per thread, and the merges of each level above them are spread over threads
+(serial kernels driven by :func:`lowdisc._threads.run_chunks`); each writes its own
+partial sum, and partial sums are added in a fixed order, so the result is the same for
+any thread count.
 
 References
 ----------
@@ -27,12 +28,10 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
 from .._jit import jit
-from ._common import few_threads
-from ._dd import dd_add_same_sign, dd_less, dd_mul, dd_mul_d, two_sum
-from ._kernels import dd_sum
+from .._threads import run_chunks
+from ._dd import dd_add_same_sign, dd_less, dd_mul, dd_mul_d, dd_sum, two_sum
 
 
 @jit
@@ -45,7 +44,7 @@ def one_minus(x):
     return hi, lo
 
 
-@jit(inline="always")
+@jit
 def _merge(src, dst, lo, mid, hi):
     # Merge src[lo:mid] and src[mid:hi] (columns v_hi, v_lo, u_hi, u_lo; each half
     # sorted by v) into dst, returning the half's contribution sum_i u_i S_i.
@@ -93,7 +92,7 @@ def _merge(src, dst, lo, mid, hi):
     return gh, gl
 
 
-@jit(inline="always")
+@jit
 def _sort_run(a, b, lo, hi, levels):
     # ``levels`` bottom-up merge levels of a[lo:hi] (ping-pong with b; after an odd
     # number of levels the result is in b), returning the summed contributions.
@@ -116,24 +115,26 @@ def _sort_run(a, b, lo, hi, levels):
 _RUN_LEVELS = 12
 
 
-@jit(parallel=True)
-def sort_runs(a, b, part_h, part_l):
-    """Sort the runs of 2**_RUN_LEVELS points of a (result in a, as the level count is
-    even), one partial sum per run."""
+@jit
+def sort_runs(lo, hi, a, b, part_h, part_l):
+    """Sort the runs lo <= c < hi of 2**_RUN_LEVELS points of a (result in a, as the
+    level count is even), one partial sum per run."""
     n = a.shape[0]
     size = 1 << _RUN_LEVELS
-    for c in prange((n + size - 1) // size):
-        lo = c * size
-        part_h[c], part_l[c] = _sort_run(a, b, lo, min(lo + size, n), _RUN_LEVELS)
+    for c in range(lo, hi):
+        start = c * size
+        part_h[c], part_l[c] = _sort_run(a, b, start, min(start + size, n), _RUN_LEVELS)
 
 
-@jit(parallel=True)
-def merge_level(src, dst, width, part_h, part_l):
-    """One merge level of blocks of 2 * width, in parallel, one partial sum per block."""
+@jit
+def merge_level(lo, hi, src, dst, width, part_h, part_l):
+    """Blocks lo <= c < hi of one merge level of blocks of 2 * width, one partial sum per
+    block."""
     n = src.shape[0]
-    for c in prange((n + 2 * width - 1) // (2 * width)):
-        lo = c * 2 * width
-        part_h[c], part_l[c] = _merge(src, dst, lo, min(lo + width, n), min(lo + 2 * width, n))
+    for c in range(lo, hi):
+        start = c * 2 * width
+        part_h[c], part_l[c] = _merge(src, dst, start, min(start + width, n),
+                                      min(start + 2 * width, n))
 
 
 def l2_star_pair_sum(x):
@@ -152,15 +153,14 @@ def l2_star_pair_sum(x):
     size = 1 << _RUN_LEVELS
     runs = (n + size - 1) // size
     ph, pl = np.empty(runs), np.empty(runs)
-    with few_threads(runs == 1):
-        sort_runs(a, b, ph, pl)
+    run_chunks(sort_runs, runs, 1, a, b, ph, pl)
     parts_h.append(ph)
     parts_l.append(pl)
     width = size
     while width < n:
         blocks = (n + 2 * width - 1) // (2 * width)
         ph, pl = np.empty(blocks), np.empty(blocks)
-        merge_level(a, b, width, ph, pl)
+        run_chunks(merge_level, blocks, 1, a, b, np.int64(width), ph, pl)
         parts_h.append(ph)
         parts_l.append(pl)
         a, b = b, a

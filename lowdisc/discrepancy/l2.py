@@ -12,10 +12,10 @@ rational arithmetic) before the square root. Against exact rational arithmetic t
 result is right to its final rounding (tested with :mod:`fractions` and exact integer
 sums); a plain double sum loses four or more digits at n = 2**11.
 
-Cost: O(n**2 d) time and O(n d) memory, in parallel over blocks of the pair sum
+Cost: O(n**2 d) time and O(n d) memory, the blocks of the pair sum spread over threads
 (``numba.set_num_threads`` sets the thread count; small inputs run on one thread),
 except :func:`l2_star` for d <= 2, which is O(n log n). The value does not depend on
-the thread count.
+the thread count. A first call compiles the kernels of the one metric it computes.
 """
 
 from __future__ import annotations

@@ -67,7 +67,7 @@ def star(x):
       the second, O(n**1.5) time, O(n) memory (2**16 points take about half a
       second);
     - d = 3: the two-dimensional sweep for every prefix in the first coordinate,
-      O(n**2.5), in parallel over the prefixes.
+      O(n**2.5), the prefixes spread over threads.
 
     Computing it is NP-hard in the dimension [2]_: for d > 3 use
     :func:`star_lower_bound`. The values are computed as ``a1 * a2 - c / n``, to the
