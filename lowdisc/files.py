@@ -183,15 +183,24 @@ def atomic_path(path) -> Iterator[str]:
 
     For writers that take a file name (image libraries, ``numpy.lib.format.open_memmap``):
     the temporary name ends with ``path``'s own suffix, so a writer that picks the format
-    from it picks the same one. Missing folders are created first. On an exception (or
-    a signal's ``KeyboardInterrupt``) the temporary file is removed, the old ``path`` is
-    untouched, and an ``OSError`` becomes an :class:`OutputError` naming ``path``.
+    from it picks the same one (it starts with a dot, so a reader that skips hidden files
+    never takes it for a finished one). Missing folders are created first. On an
+    exception (or a signal's ``KeyboardInterrupt``) the temporary file is removed, the old
+    ``path`` is untouched, and an ``OSError`` becomes an :class:`OutputError` naming
+    ``path``.
     """
+    with _replacing(path, Path(os.fspath(path)).suffix) as tmp:
+        yield tmp
+
+
+@contextlib.contextmanager
+def _replacing(path, suffix: str) -> Iterator[str]:
+    """:func:`atomic_path` with the temporary name ending ``.tmp`` + ``suffix``."""
     target = Path(os.fspath(path))
     folder = target.parent
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = _create_temp(folder, target.suffix)
+        tmp = _create_temp(folder, suffix)
     except OSError as exc:
         raise _error(target, exc) from None
     try:
@@ -220,7 +229,8 @@ def atomic_write(path, mode: str = "wb", *, encoding: str | None = None,
         raise ValueError(f"mode must be 'w' or 'wb'; got {mode!r}")
     if mode == "w" and encoding is None:
         encoding = "utf-8"
-    with atomic_path(path) as tmp, open(tmp, mode, encoding=encoding, newline=newline) as f:
+    # no suffix of the target's: a glob for finished files ("*.json") never matches it
+    with _replacing(path, "") as tmp, open(tmp, mode, encoding=encoding, newline=newline) as f:
         yield f
         f.flush()
 

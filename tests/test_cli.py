@@ -222,7 +222,7 @@ def test_a_signal_mid_write_keeps_the_earlier_file(tmp_path, signum, status):
          "-d", "4", "--out", str(out)], stderr=subprocess.PIPE, text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
-    while not list(tmp_path.glob(".*.tmp.csv")) and time.monotonic() < deadline:
+    while not list(tmp_path.glob(".*.tmp")) and time.monotonic() < deadline:
         time.sleep(0.01)
     time.sleep(0.2)
     proc.send_signal(signum)

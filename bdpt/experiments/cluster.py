@@ -83,4 +83,12 @@ def open_client(scheduler: str | None = None, *, workers: int = 2, timeout: floa
                       host=LOCAL_HOST, dashboard_address=None, env=dict(_WORKER_ENV),
                       # The runner reports failed tasks itself; no worker log spam.
                       silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
-        yield client
+        try:
+            yield client
+        except BaseException:
+            # An interrupted run closes the cluster with work in flight, and distributed
+            # logs every connection it then finds closed with a traceback that tells the
+            # user nothing: the run's own message is the report.
+            for name in ("distributed", "tornado", "asyncio"):
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+            raise

@@ -351,6 +351,21 @@ def _image_figures(figs, store, masters, out) -> list[str]:
     return md
 
 
+#: The report's terms, said once at its top.
+GLOSSARY = [
+    "Terms used below:", "",
+    "- *samples per pixel and technique* (n): each of a pixel's n samples builds one eye "
+    "and one light subpath and evaluates every technique (connection strategy) between "
+    "them, so each technique gets n samples per pixel, as the paper counts them;",
+    "- *master*: the reference image, rendered with many more samples; its own variance "
+    "is estimated from its replications and subtracted from each measured error;",
+    "- *replication*: one independent randomization of a sampler's point set; the "
+    "spread of the replications' means is the RQMC error estimate;",
+    "- *RMSE*: the root mean square error of linear radiance over the pixels, against "
+    "the master.", "",
+]
+
+
 def write_report(setting, records, plan, masters, store, out, *, elapsed=None) -> Path:
     """Write ``report.md``, its PNG figures and ``results.csv`` into ``out``.
 
@@ -374,6 +389,10 @@ def write_report(setting, records, plan, masters, store, out, *, elapsed=None) -
               "Errors are RMSE of linear radiance to a master image with the master's own "
               "variance subtracted." + (f" Run time {elapsed / 60:.1f} min." if elapsed else ""))
     md.append("")
+    if (out / "lowdisc" / "report.md").exists():  # make demo writes it first
+        md += ["The point sets themselves (projections, discrepancies, generation speed) "
+               "are in the [constructions report](lowdisc/report.md).", ""]
+    md += GLOSSARY
     md += ["| scene | pixels | kmax | light tracing | master spp (replications) "
            "| master noise / mean² |", "|---|---|---|---|---|---|"]
     for s, m in masters.items():

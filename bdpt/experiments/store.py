@@ -73,7 +73,10 @@ class ResultStore:
     def keys(self, kind: str) -> list[str]:
         """Keys of the records stored for ``kind`` (unchecked)."""
         d = self.root / kind
-        return sorted(p.stem for p in d.glob("*.json")) if d.is_dir() else []
+        if not d.is_dir():
+            return []
+        # hidden names are files being written (lowdisc.files), not finished records
+        return sorted(p.stem for p in d.glob("*.json") if not p.name.startswith("."))
 
     def save(self, task: Task, result: dict, *, timing: dict | None = None,
              arrays: dict | None = None) -> None:

@@ -124,3 +124,32 @@ def test_bad_arguments_exit_with_usage(bad):
     with pytest.raises(SystemExit) as e:
         main(bad)
     assert e.value.code == 2
+
+
+def test_sigterm_keeps_the_finished_images_and_says_the_run_resumes(tmp_path):
+    """A real SIGTERM to the command line once an image is stored: status 143, one message
+    saying the same command resumes from the stored images, which stay (that a rerun skips
+    them is the kill test's above)."""
+    out = tmp_path / "run"
+    # the command line's main, run on the tiny grid (its own local cluster, one worker)
+    script = (f"import sys; sys.path.insert(0, {str(HERE)!r}); "
+              "import bdpt.experiments.cli as cli; from test_reproduce import _setting; "
+              "cli.setting_of = lambda args: _setting(); "
+              f"sys.exit(cli.main(['--out', {str(out)!r}, '--workers', '1', '--no-progress']))")
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300  # guards a hung child; not a speed check
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (out / "store").exists() and ResultStore(out / "store").keys("render"):
+                break
+            time.sleep(0.02)
+        proc.send_signal(signal.SIGTERM)
+        err = proc.communicate(timeout=120)[1]
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err and "resumes from them" in err, err
+    stored = ResultStore(out / "store").keys("render")
+    assert 1 <= len(stored) < len(make_plan(_setting(), code_version()).grid)
+    assert all(ResultStore(out / "store").load(k)["result"]["mse"] >= 0 for k in stored)
