@@ -27,25 +27,24 @@ Output is produced in tiles of 64 to 512 rows: each dimension's column of the ti
 its table (a vectorised loop), and the tile is then written out row by row, so that both
 the table reads and the output writes are sequential.
 
-Digit permutation modes (per dimension): 0 none, 1 a table (Faure's or a user's),
-2 a keyed pseudo-random permutation per digit position (Kensler's hash, no memory),
-3 Faure's permutation evaluated by its recursion (for bases whose tables would be too
-large to keep).
+Digit permutations are an argument ``digits`` whose type selects the permutation
+(:mod:`lowdisc._radical_digits`): ``None``, a table per dimension (Faure's or a user's,
+or Faure's recursion for bases whose tables would be too large to keep), or a keyed
+pseudo-random permutation per digit position (Kensler's hash, no memory). Every kernel
+is compiled once per permutation it is called with, and holds that one's code alone.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import prange
 
-from ._hash import hash3, permute
 from ._jit import jit
+from ._radical_digits import moves_zero, permute_digit, position_key, sigma
 from ._ratio import int_ratio
 
 ONE_MINUS_EPS = 1.0 - 2.0**-53
-MODE_NONE, MODE_TABLE, MODE_HASHED, MODE_FAURE = 0, 1, 2, 3
 _MAX_DIGITS = 64
-_CHUNK = 2048
+CHUNK = 2048  # rows (or points) per chunk of run_chunks, at least
 # A tile is computed column by column (contiguous table runs), then written row by row
 # (contiguous output rows). It has up to _GROUP columns and 64..512 rows, about 32k
 # entries; its rows are padded to an odd number of cache lines so that reading down a
@@ -64,86 +63,32 @@ def digit_split(base: int) -> tuple[int, float]:
     return k, 1.0 / p
 
 
-@jit(inline="always")
-def _faure_at(b, x, scratch):
-    """Faure's permutation of {0..b-1} at ``x``, by unwinding its recursive definition."""
-    depth = 0
-    y = -1
-    while b > 1:
-        if b % 2 == 0:
-            h = b // 2
-            bit = 1 if x >= h else 0
-            x -= bit * h
-            scratch[depth] = 2 * bit
-            b = h
-        else:
-            c = (b - 1) // 2
-            if x == c:
-                y = c
-                break
-            if x > c:
-                x -= 1
-            scratch[depth] = 2 * c + 1
-            b -= 1
-        depth += 1
-    if y < 0:
-        y = 0
-    for s in range(depth - 1, -1, -1):
-        r = scratch[s]
-        if r % 2 == 0:
-            y = 2 * y + r // 2
-        else:
-            c = r // 2
-            if y >= c:
-                y += 1
-    return y
-
-
-@jit(inline="always")
-def _sigma(mode, b, digit, k, dim, key, table, off, scratch):
-    """The permuted digit at position ``k`` of dimension ``dim``."""
-    if mode == 0:
-        return digit
-    if mode == 1:
-        return table[off + digit]
-    if mode == 2:
-        return permute(digit, b, hash3(key, dim, k))
-    return _faure_at(b, digit, scratch)
-
-
-@jit(inline="always")
-def _moves_zero(mode, table, off):
-    if mode == 1:
-        return table[off] != 0
-    return mode == 2
-
-
 @jit
-def _tail(q, b, K, mode, dim, key, table, off, scratch):
+def tail(q, b, K, digits, j, scratch):
     """phi'(q): radical inverse of the digits at positions K, K+1, ... (float64)."""
     # Collect permuted digits of q, then keep going with zero digits while a moved zero
     # still contributes above float64 resolution (b**-m >= 2**-60).
-    digits = scratch[64:128]
+    tdig = scratch[64:128]
     m = 0
     while q > 0 and m < 64:
         a = q % b
         q //= b
-        digits[m] = _sigma(mode, b, a, K + m, dim, key, table, off, scratch)
+        tdig[m] = sigma(digits, j, b, a, K + m, scratch)
         m += 1
-    if _moves_zero(mode, table, off):
+    if moves_zero(digits, j):
         w = float(b) ** -m
         while w > 2.0**-60 and m < 64:
-            digits[m] = _sigma(mode, b, 0, K + m, dim, key, table, off, scratch)
+            tdig[m] = sigma(digits, j, b, np.int64(0), K + m, scratch)
             w /= b
             m += 1
     t = 0.0
     for mm in range(m - 1, -1, -1):
-        t = (t + digits[mm]) / b
+        t = (t + tdig[mm]) / b
     return t
 
 
 @jit
-def _init_state(i, b, K, mode, dim, key, table, off, dig, pd, scratch):
+def _init_state(i, b, K, digits, j, dig, pd, scratch):
     """Digits of the low part of ``i`` into ``dig``/``pd``; returns (N, q)."""
     bk = 1
     for _ in range(K):
@@ -154,184 +99,189 @@ def _init_state(i, b, K, mode, dim, key, table, off, dig, pd, scratch):
     for k in range(K):
         a = r % b
         r //= b
-        s = _sigma(mode, b, a, k, dim, key, table, off, scratch)
+        s = sigma(digits, j, b, a, k, scratch)
         dig[k] = a
         pd[k] = s
         n_int = n_int * b + s
     return n_int, q
 
 
-@jit(parallel=True)
-def radical_inverse_points(idx, b, K, inv_bk, mode, table, key):
-    """phi_b at every index of the int64 array ``idx`` (dimension 0, offset 0)."""
-    out = np.empty(idx.size)
-    for c in prange((idx.size + _CHUNK - 1) // _CHUNK):
-        scratch = np.empty(128, np.int64)
-        dig = np.empty(_MAX_DIGITS, np.int64)
-        pd = np.empty(_MAX_DIGITS, np.int64)
-        for p in range(c * _CHUNK, min(idx.size, (c + 1) * _CHUNK)):
-            n_int, q = _init_state(idx[p], b, K, mode, 0, key, table, 0, dig, pd, scratch)
-            t = _tail(q, b, K, mode, 0, key, table, 0, scratch)
-            out[p] = min((n_int + t) * inv_bk, ONE_MINUS_EPS)
-    return out
+@jit
+def radical_inverse_points(lo, hi, idx, b, K, inv_bk, digits, out):
+    """``out[p] = phi_b(idx[p])`` for ``lo <= p < hi`` (column 0 of ``digits``)."""
+    scratch = np.empty(128, np.int64)
+    dig = np.empty(_MAX_DIGITS, np.int64)
+    pd = np.empty(_MAX_DIGITS, np.int64)
+    j = np.int64(0)
+    for p in range(lo, hi):
+        n_int, q = _init_state(idx[p], b, K, digits, j, dig, pd, scratch)
+        t = tail(q, b, K, digits, j, scratch)
+        out[p] = min((n_int + t) * inv_bk, ONE_MINUS_EPS)
 
 
-@jit(inline="always")
-def _digit_row(mode, b, k, dim, key, table, off, scratch, w, row):
-    """``row[a] = sigma_k(a) * w`` for every digit ``a`` (a hashed permutation's key is
+@jit
+def _digit_row(digits, j, b, k, w, row, o, scratch):
+    """``row[o + a] = sigma_k(a) * w`` for every digit ``a`` (the position's key is
     derived once for the whole row)."""
-    if mode == MODE_HASHED:
-        hk = hash3(key, dim, k)
-        for a in range(b):
-            row[a] = permute(a, b, hk) * w
-    else:
-        for a in range(b):
-            row[a] = _sigma(mode, b, a, k, dim, key, table, off, scratch) * w
+    pk = position_key(digits, j, k)
+    for a in range(b):
+        row[o + a] = permute_digit(digits, j, b, a, pk, scratch) * w
 
 
-@jit(parallel=True)
-def block_tables(dims, bases, ks, ls, toffs, modes, offs, table, key, size):
-    """The block tables NL of every dimension with ``ls[j] > 0``, concatenated.
+@jit
+def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl):
+    """The block tables NL of columns ``lo <= j < hi`` (those with ``ls[j] > 0``), each
+    written to ``nl[toffs[j]:]`` (integers below 2**53, exact in float64).
 
     Built as a Kronecker sum, digit by digit from the highest block digit down, so each
     table costs O(B) additions and O(L b) permutation evaluations.
     """
-    nl = np.empty(size)  # integers below 2**53, exact in float64
-    for j in prange(dims.size):
+    scratch = np.empty(128, np.int64)
+    for j in range(lo, hi):
         L = ls[j]
         if L == 0:
             continue
         b = bases[j]
         K = ks[j]
-        scratch = np.empty(128, np.int64)
         o = toffs[j]
-        w = 1
+        w = np.int64(1)  # not the literal 1: _digit_row keeps one signature
         for _ in range(K - L):
             w *= b
         # Position L-1 first: its weight is b^(K-L).
-        _digit_row(modes[j], b, L - 1, dims[j], key, table, offs[j], scratch, w, nl[o:o + b])
+        _digit_row(digits, j, b, L - 1, w, nl, o, scratch)
         length = b
         row = np.empty(b)
         for k in range(L - 2, -1, -1):
             w *= b
-            _digit_row(modes[j], b, k, dims[j], key, table, offs[j], scratch, w, row)
+            _digit_row(digits, j, b, k, w, row, np.int64(0), scratch)
             # new[a + b x'] = P_k[a] + old[x'], filled from the top so old stays intact.
             for x in range(length - 1, -1, -1):
                 base_val = nl[o + x]
                 for a in range(b - 1, -1, -1):
                     nl[o + a + b * x] = base_val + row[a]
             length *= b
-    return nl
 
 
-@jit(parallel=True)
-def radical_inverse_rows(start, n, dims, bases, ks, inv_bk, modes, offs, table, key,
-                         ls, toffs, nl, out, col0, hammersley_n):
-    """Fill ``out[r, col0 + j]`` with phi_{bases[j]} of index ``start + r``.
+@jit
+def table_rows(r0, r1, start, nb, bases, ks, inv_bk, digits, ls, toffs, nl, out, col0,
+               hammersley_n):
+    """Fill ``out[r, col0 + j]`` with phi_{bases[j]} of index ``start + r`` for the rows
+    ``r0 <= r < r1`` and the columns ``j < nb``, which have block tables.
 
-    ``dims[j]`` is the sequence dimension of column j (it keys hashed permutations, so a
-    column's values do not depend on which other columns are asked for). ``ls[j]`` is
-    the number of digits folded into the block table at ``nl[toffs[j]:]`` (0: none).
-    When ``hammersley_n > 0``, column 0 is set to ``(start + r) / hammersley_n``
+    Column j's digits are permuted by ``digits`` (see :mod:`lowdisc._radical_digits`).
+    ``ls[j] > 0`` is the number of digits folded into the block table at ``nl[toffs[j]:]``.
+    When ``hammersley_n > 0``, column ``col0 - 1`` is set to ``(start + r) / hammersley_n``
     (``start + n <= hammersley_n < 2**51``).
     """
-    d = dims.size
     hn_f = float(hammersley_n)
     inv_hn = 1.0 / hn_f if hammersley_n > 0 else 0.0
-    # Rows per chunk: enough that the per-chunk digit set-up (O(d K) divisions) is
-    # negligible, few enough that both threads get work.
-    rows = max(_CHUNK, 65536 // d)
-    for c in prange((n + rows - 1) // rows):
-        r0 = c * rows
-        r1 = min(n, r0 + rows)
-        scratch = np.empty(128, np.int64)
-        dig = np.empty((d, _MAX_DIGITS), np.int64)
-        pd = np.empty((d, _MAX_DIGITS), np.int64)
-        num = np.empty(d, np.int64)
-        qs = np.empty(d, np.int64)
-        tails = np.empty(d)
-        w0 = np.empty(d, np.int64)
-        d0 = np.empty(d, np.int64)
-        p0 = np.empty(d, np.int64)
-        blk = np.empty(d, np.int64)
-        pos = np.empty(d, np.int64)
-        key0 = np.empty(d, np.uint64)
-        for j in range(d):
+    scratch = np.empty(128, np.int64)
+    dig = np.empty((nb, _MAX_DIGITS), np.int64)
+    pd = np.empty((nb, _MAX_DIGITS), np.int64)
+    num = np.empty(nb, np.int64)
+    qs = np.empty(nb, np.int64)
+    tails = np.empty(nb)
+    w0 = np.empty(nb, np.int64)
+    # Hot-loop state: the index of the current table entry and the high part NH (exact
+    # in float64). The sum NL + NH is exact, so adding the tail afterwards rounds exactly
+    # as the direct path does: values do not depend on how many digits a table holds.
+    cur = np.empty(nb, np.int64)
+    end = np.empty(nb, np.int64)
+    hi = np.empty(nb)
+    for j in range(nb):
+        b = bases[j]
+        num[j], qs[j] = _init_state(start + r0, b, ks[j], digits, j, dig[j], pd[j], scratch)
+        tails[j] = tail(qs[j], b, ks[j], digits, j, scratch)
+        w = 1
+        for _ in range(ks[j] - 1 - ls[j]):
+            w *= b
+        w0[j] = w  # weight of the lowest digit not in the block table
+        bb = 1
+        p = 0
+        for k in range(ls[j] - 1, -1, -1):
+            p = p * b + dig[j, k]
+            bb *= b
+        cur[j] = toffs[j] + p
+        end[j] = toffs[j] + bb
+        num[j] -= np.int64(nl[toffs[j] + p])  # keep only the high part NH
+        hi[j] = num[j]
+    rows_t = _tile_rows(nb)
+    # With a Hammersley column it is the tile's first row (in the first group).
+    hm = 1 if hammersley_n > 0 else 0
+    tile = np.empty((min(nb, _GROUP) + hm, rows_t + _TILE_PAD))
+    for t0 in range(r0, r1, rows_t):
+        m = min(rows_t, r1 - t0)
+        for j0 in range(0, nb, _GROUP):
+            g = min(_GROUP, nb - j0)
+            h0 = hm if j0 == 0 else 0
+            if h0:
+                for k in range(np.uint64(m)):
+                    tile[0, k] = int_ratio(np.uint64(start + t0) + k, hn_f, inv_hn)
+            for jj in range(g):
+                j = j0 + jj
+                t = cur[j]
+                k = 0
+                while k < m:
+                    # up to the end of the block, a run of the table plus a constant
+                    seg = min(m - k, end[j] - t)
+                    _table_run(tile, jj + h0, k, nl, t, seg, hi[j], tails[j], inv_bk[j])
+                    k += seg
+                    t += seg
+                    if t == end[j]:
+                        # Advancing past the chunk's last row is harmless: the state
+                        # is dropped with the chunk.
+                        t = toffs[j]
+                        _carry(j, ls[j], bases[j], ks[j], digits, dig, pd, num, qs, tails,
+                               w0, scratch)
+                        hi[j] = num[j]
+                cur[j] = t
+            _put_rows(tile, g + h0, m, out, t0, col0 + j0 - h0)
+
+
+@jit
+def direct_rows(r0, r1, start, nb, bases, ks, inv_bk, digits, out, col0):
+    """Fill ``out[r, col0 + j]`` with phi_{bases[j]} of index ``start + r`` for the rows
+    ``r0 <= r < r1`` and the columns ``j >= nb``, which have no block table: digit 0 is
+    updated in place, row by row."""
+    d = bases.size
+    scratch = np.empty(128, np.int64)
+    dig = np.empty((d, _MAX_DIGITS), np.int64)
+    pd = np.empty((d, _MAX_DIGITS), np.int64)
+    num = np.empty(d, np.int64)
+    qs = np.empty(d, np.int64)
+    tails = np.empty(d)
+    w0 = np.empty(d, np.int64)
+    d0 = np.empty(d, np.int64)
+    p0 = np.empty(d, np.int64)
+    key0 = np.empty(d, np.uint64)
+    for j in range(nb, d):
+        b = bases[j]
+        num[j], qs[j] = _init_state(start + r0, b, ks[j], digits, j, dig[j], pd[j], scratch)
+        tails[j] = tail(qs[j], b, ks[j], digits, j, scratch)
+        w = 1
+        for _ in range(ks[j] - 1):
+            w *= b
+        w0[j] = w
+        d0[j] = dig[j, 0]
+        p0[j] = pd[j, 0]
+        key0[j] = position_key(digits, j, 0)
+    for r in range(r0, r1):
+        for j in range(nb, d):
+            out[r, col0 + j] = min((num[j] + tails[j]) * inv_bk[j], ONE_MINUS_EPS)
             b = bases[j]
-            num[j], qs[j] = _init_state(start + r0, b, ks[j], modes[j], dims[j], key, table,
-                                        offs[j], dig[j], pd[j], scratch)
-            tails[j] = _tail(qs[j], b, ks[j], modes[j], dims[j], key, table, offs[j], scratch)
-            w = 1
-            for _ in range(ks[j] - 1 - ls[j]):
-                w *= b
-            w0[j] = w  # weight of the lowest digit not in the block table
-            bb = 1
-            for _ in range(ls[j]):
-                bb *= b
-            blk[j] = bb
-            p = 0
-            for k in range(ls[j] - 1, -1, -1):
-                p = p * b + dig[j, k]
-            pos[j] = p
-            if ls[j] > 0:
-                num[j] -= np.int64(nl[toffs[j] + p])  # keep only the high part NH
-            d0[j] = dig[j, 0]
-            p0[j] = pd[j, 0]
-            key0[j] = hash3(key, dims[j], 0)
-        # Hot-loop state of the block dimensions (a prefix of the columns): the index
-        # of the current table entry and the high part NH (exact in float64). The sum
-        # NL + NH is exact, so adding the tail afterwards rounds exactly as the direct
-        # path does: values do not depend on how many digits a table holds.
-        nb = 0
-        while nb < d and ls[nb] > 0:
-            nb += 1
-        cur = np.empty(nb, np.int64)
-        end = np.empty(nb, np.int64)
-        hi = np.empty(nb)
-        for j in range(nb):
-            cur[j] = toffs[j] + pos[j]
-            end[j] = toffs[j] + blk[j]
-            hi[j] = num[j]
-        rows_t = _tile_rows(nb)
-        # With a Hammersley column it is the tile's first row (in the first group).
-        hm = 1 if hammersley_n > 0 and nb > 0 else 0
-        tile = np.empty((min(nb, _GROUP) + hm, rows_t + _TILE_PAD))
-        for t0 in range(r0, r1, rows_t):
-            m = min(rows_t, r1 - t0)
-            for j0 in range(0, nb, _GROUP):
-                g = min(_GROUP, nb - j0)
-                h0 = hm if j0 == 0 else 0
-                if h0:
-                    for k in range(np.uint64(m)):
-                        tile[0, k] = int_ratio(np.uint64(start + t0) + k, hn_f, inv_hn)
-                for jj in range(g):
-                    j = j0 + jj
-                    t = cur[j]
-                    k = 0
-                    while k < m:
-                        # up to the end of the block, a run of the table plus a constant
-                        seg = min(m - k, end[j] - t)
-                        _table_run(tile, jj + h0, k, nl, t, seg, hi[j], tails[j], inv_bk[j])
-                        k += seg
-                        t += seg
-                        if t == end[j]:
-                            # Advancing past the chunk's last row is harmless: the state
-                            # is dropped with the chunk.
-                            t = toffs[j]
-                            _carry(j, ls[j], bases[j], ks[j], modes[j], dims[j], key, table,
-                                   offs[j], dig, pd, num, qs, tails, w0, scratch)
-                            hi[j] = num[j]
-                    cur[j] = t
-                _put_rows(tile, g + h0, m, out, t0, col0 + j0 - h0)
-            if hammersley_n > 0 and hm == 0:
-                for k in range(m):
-                    out[t0 + k, 0] = int_ratio(start + t0 + k, hn_f, inv_hn)
-            if nb == d:
-                continue
-            for k in range(m):
-                r = t0 + k
-                _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims,
-                              key, key0, dig, pd, num, qs, tails, w0, d0, p0, scratch)
+            x = d0[j] + 1
+            if x < b:
+                # The common case: only the lowest digit changes.
+                s = permute_digit(digits, j, b, x, key0[j], scratch)
+                num[j] += (s - p0[j]) * w0[j]
+                p0[j] = s
+                d0[j] = x
+            else:
+                dig[j, 0] = d0[j]
+                pd[j, 0] = p0[j]
+                _carry(j, np.int64(0), b, ks[j], digits, dig, pd, num, qs, tails, w0, scratch)
+                d0[j] = dig[j, 0]
+                p0[j] = pd[j, 0]
 
 
 @jit(inline="always")
@@ -381,50 +331,19 @@ def _put_rows(tile, g, m, out, t0, c0):
             out[r, uc + j] = tile[j, kk]
 
 
-@jit(inline="always")
-def _fallback_row(out, r, col0, nb, d, bases, ks, inv_bk, modes, offs, table, dims, key, key0,
-                  dig, pd, num, qs, tails, w0, d0, p0, scratch):
-    """Row r of the dimensions without block tables, digit 0 updated in place."""
-    for j in range(nb, d):
-        out[r, col0 + j] = min((num[j] + tails[j]) * inv_bk[j], ONE_MINUS_EPS)
-        b = bases[j]
-        mode = modes[j]
-        x = d0[j] + 1
-        if x < b:
-            # The common case: only the lowest digit changes.
-            if mode == 0:
-                s = x
-            elif mode == 1:
-                s = table[offs[j] + x]
-            elif mode == 2:
-                s = permute(x, b, key0[j])
-            else:
-                s = _faure_at(b, x, scratch)
-            num[j] += (s - p0[j]) * w0[j]
-            p0[j] = s
-            d0[j] = x
-        else:
-            dig[j, 0] = d0[j]
-            pd[j, 0] = p0[j]
-            _carry(j, 0, b, ks[j], mode, dims[j], key, table, offs[j], dig, pd, num,
-                   qs, tails, w0, scratch)
-            d0[j] = dig[j, 0]
-            p0[j] = pd[j, 0]
-
-
 @jit
-def _carry(j, k, b, K, mode, dim, key, table, off, dig, pd, num, qs, tails, w0, scratch):
+def _carry(j, k, b, K, digits, dig, pd, num, qs, tails, w0, scratch):
     """Add one at digit position ``k`` (all lower digits have just wrapped to zero)."""
     w = w0[j]
     while k < K:
         a = dig[j, k] + 1
         if a < b:
-            s = _sigma(mode, b, a, k, dim, key, table, off, scratch)
+            s = sigma(digits, j, b, a, k, scratch)
             num[j] += (s - pd[j, k]) * w
             dig[j, k] = a
             pd[j, k] = s
             return
-        s = _sigma(mode, b, 0, k, dim, key, table, off, scratch)
+        s = sigma(digits, j, b, np.int64(0), k, scratch)
         num[j] += (s - pd[j, k]) * w
         dig[j, k] = 0
         pd[j, k] = s
@@ -432,4 +351,4 @@ def _carry(j, k, b, K, mode, dim, key, table, off, dig, pd, num, qs, tails, w0, 
         k += 1
     # The low part wrapped around: the high part q grows by one.
     qs[j] += 1
-    tails[j] = _tail(qs[j], b, K, mode, dim, key, table, off, scratch)
+    tails[j] = tail(qs[j], b, K, digits, j, scratch)

@@ -26,7 +26,9 @@ from scipy.stats import qmc
 
 from . import _radical
 from . import owen as _owen
+from ._radical_digits import FaureDigits, HashedDigits, TableDigits
 from ._seed import as_key
+from ._threads import run_chunks
 from ._validate import as_choice, as_int, as_out, check_output_size
 from .primes import MAX_DIMENSION, primes
 from .radical_inverse import _faure_cached
@@ -42,34 +44,44 @@ _FAURE_TABLE_BUDGET = 1 << 24
 # Block tables of the lowest digits (see lowdisc._radical): entries per table, and in all.
 _BLOCK_TARGET = 8192
 _BLOCK_BUDGET = 1 << 23
+# Dimensions per chunk of the block-table build (a table is up to 8192 additions).
+_TABLE_DIMS = 8
 
 
 @lru_cache(maxsize=16)
 def _plan(d: int, scramble: str | None):
-    """Per-dimension kernel parameters for radical-inverse dimensions 0..d-1."""
+    """Per-column kernel parameters for radical-inverse dimensions 0..d-1: the bases,
+    digit counts K, ``b**-K`` and the digit permutation (see
+    :mod:`lowdisc._radical_digits`; for ``"random"`` the sequence dimensions, which the
+    caller keys with its seed)."""
     bases = primes(d)
     ks = np.empty(d, np.int64)
     inv = np.empty(d)
     for j, b in enumerate(bases):
         ks[j], inv[j] = _radical.digit_split(int(b))
-    offs = np.zeros(d, np.int64)
-    table = np.zeros(1, np.int64)
     if scramble is None:
-        modes = np.full(d, _radical.MODE_NONE, np.int64)
+        digits = None
     elif scramble == "random":
-        modes = np.full(d, _radical.MODE_HASHED, np.int64)
+        digits = np.arange(d, dtype=np.int64)
     else:
         sizes = np.cumsum(bases)
         n_tab = int(np.searchsorted(sizes, _FAURE_TABLE_BUDGET, side="right"))
-        modes = np.full(d, _radical.MODE_FAURE, np.int64)
-        modes[:n_tab] = _radical.MODE_TABLE
-        if n_tab:
-            offs[1:n_tab] = sizes[: n_tab - 1]
-            table = np.concatenate([_faure_cached(int(b)) for b in bases[:n_tab]])
-    dims = np.arange(d, dtype=np.int64)
-    for a in (bases, ks, inv, modes, offs, table, dims):
-        a.setflags(write=False)
-    return dims, bases, ks, inv, modes, offs, table
+        offs = np.full(d, -1, np.int64)  # -1: Faure's recursion, per digit
+        offs[:n_tab] = sizes[:n_tab] - bases[:n_tab]
+        table = (np.concatenate([_faure_cached(int(b)) for b in bases[:n_tab]]) if n_tab
+                 else np.zeros(1, np.int64))
+        digits = (TableDigits if n_tab == d else FaureDigits)(table, offs)
+    for a in (bases, ks, inv, *(() if digits is None else digits)):
+        if isinstance(a, np.ndarray):
+            a.setflags(write=False)
+    return bases, ks, inv, digits
+
+
+def _digits(plan_digits, key):
+    """The kernels' permutation argument of a plan, keyed by ``key`` where random."""
+    if isinstance(plan_digits, np.ndarray):
+        return HashedDigits(np.uint64(key), plan_digits)
+    return plan_digits
 
 
 def _check_common(n, d, scramble, seed, *, start=0, d_name="d", check_size=True):
@@ -128,12 +140,22 @@ def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
         if hammersley_n:
             out[:, 0] = np.arange(start, start + n) / hammersley_n
         return
-    dims, bases, ks, inv, modes, offs, table = _plan(d_ri, scramble)
-    key = np.uint64(key)
+    bases, ks, inv, digits = _plan(d_ri, scramble)
+    digits = _digits(digits, key)
     ls, toffs, size = _block_digits(bases, n)
-    nl = _radical.block_tables(dims, bases, ks, ls, toffs, modes, offs, table, key, max(size, 1))
-    _radical.radical_inverse_rows(start, n, dims, bases, ks, inv, modes, offs, table, key,
-                                  ls, toffs, nl, out, col0, hammersley_n)
+    nl = np.empty(max(size, 1))
+    run_chunks(_radical.block_tables, d_ri, _TABLE_DIMS, bases, ks, ls, toffs, digits, nl)
+    # Rows per chunk: enough that a chunk's digit set-up (O(d K) divisions) is negligible,
+    # few enough that every thread gets work.
+    rows = max(_radical.CHUNK, 65536 // d_ri)
+    nb = int(np.argmin(ls)) if ls[-1] == 0 else d_ri  # the columns with tables, a prefix
+    if nb:
+        run_chunks(_radical.table_rows, n, rows, start, nb, bases, ks, inv, digits, ls, toffs,
+                   nl, out, col0, hammersley_n)
+    elif hammersley_n:
+        out[:, 0] = np.arange(start, start + n) / hammersley_n  # correctly rounded, as above
+    if nb < d_ri:
+        run_chunks(_radical.direct_rows, n, rows, start, nb, bases, ks, inv, digits, out, col0)
 
 
 def halton(n: int, d: int, *, start: int = 0, scramble: str | None = None, seed=None,

@@ -7,6 +7,8 @@ from functools import lru_cache
 import numpy as np
 
 from . import _radical
+from ._radical_digits import TableDigits
+from ._threads import run_chunks
 from ._validate import as_int, check_output_size
 
 __all__ = ["faure_permutation", "radical_inverse"]
@@ -133,9 +135,17 @@ def radical_inverse(i, base: int = 2, perm=None) -> np.ndarray:
     base = as_int(base, "base", minimum=2, maximum=_MAX_BASE)
     idx = _as_indices(i)
     if perm is None:
-        mode, table = _radical.MODE_NONE, np.zeros(1, np.int64)
+        digits = None
     else:
-        mode, table = _radical.MODE_TABLE, _as_permutation(perm, base)
+        digits = TableDigits(_as_permutation(perm, base).copy(), np.zeros(1, np.int64))
+        # One signature: every caller hands the kernels read-only tables.
+        for a in digits:
+            a.setflags(write=False)
     k, inv_bk = _radical.digit_split(base)
-    flat = _radical.radical_inverse_points(idx.ravel(), base, k, inv_bk, mode, table, np.uint64(0))
-    return flat.reshape(idx.shape)
+    flat = idx.ravel()
+    if not flat.flags.writeable:
+        flat = flat.copy()  # one signature: the kernel takes writable index arrays
+    out = np.empty(flat.size)
+    run_chunks(_radical.radical_inverse_points, flat.size, _radical.CHUNK, flat, base, k, inv_bk,
+               digits, out)
+    return out.reshape(idx.shape)

@@ -20,11 +20,12 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from numba import prange
 
 from .. import _radical
 from .._hash import hash2, hash3, to_unit
 from .._jit import jit
+from .._radical_digits import FaureDigits, faure_at
+from .._threads import run_chunks
 from ..halton import _plan
 from ..owen import reverse64, word_to_unit
 from ..primes import MAX_DIMENSION
@@ -33,12 +34,13 @@ from ._base import Sampler
 __all__ = ["HaltonSampler", "ShiftedHammersleySampler"]
 
 _ONE_MINUS_EPS = 1.0 - 2.0**-53
+_ROWS = 1024  # samples per chunk of run_chunks
 
 
 @lru_cache(maxsize=8)
 def _tables(d: int):
-    """Faure-scrambling plan of the first d bases plus b^K and b^e tables."""
-    dims, bases, ks, inv, modes, offs, table = _plan(d, "faure")
+    """Faure-scrambling plan of the first d bases plus b^-1 and b^e tables."""
+    bases, ks, inv, digits = _plan(d, "faure")
     pows = np.ones((d, 64), np.int64)
     for j, b in enumerate(bases.tolist()):
         for e in range(1, int(ks[j]) + 1):
@@ -46,85 +48,106 @@ def _tables(d: int):
     inv_b = 1.0 / bases
     for a in (pows, inv_b):
         a.setflags(write=False)
-    return dims, bases, ks, inv, inv_b, modes, offs, table, pows
+    return bases, ks, inv, inv_b, digits.table, digits.offs, pows
 
 
 @jit
-def _digit(mode, b, a, k, j, table, off, scratch):
-    """Faure's permutation of digit ``a``: a table look-up, or for bases whose tables
-    are not kept (``_plan``'s budget) the recursion."""
-    if mode == _radical.MODE_TABLE:
-        return table[off + a]
-    return _radical._faure_at(b, a, scratch)
+def _faure_tail(q, b, K, table, offs, j, scratch):
+    """The tail of an index beyond b^K (:func:`lowdisc._radical.tail`), called with arrays
+    rather than a tuple (see below)."""
+    return _radical.tail(q, b, K, FaureDigits(table, offs), j, scratch)
 
 
-@jit(inline="always")
-def _faure_radical_inverse(i, j, bases, ks, inv_bk, inv_b, modes, offs, table, pows, scratch):
-    """phi_b(i), Faure-permuted, for dimension j: (N + tail) * b^-K as in _radical."""
+@jit
+def _faure_column(idx, j, bases, ks, inv_bk, inv_b, table, offs, pows, scratch, out, r0, col):
+    """``out[r0 + p, col] = phi_b(idx[p])``, Faure-permuted in dimension j: (N + tail) *
+    b^-K as in :mod:`lowdisc._radical`.
+
+    ``table`` and ``offs`` are the plan's :class:`FaureDigits` (``offs[j] < 0``: by the
+    recursion). One call fills a column of a chunk: called per coordinate, or inlined
+    into the row loop, the function's array arguments cost reference-count updates on
+    every coordinate, which made ``qmc`` two to three times slower.
+    """
     b = bases[j]
     if b == 2:
         # sigma_2 is the identity: the radical inverse is the bit reversal of i's low 53
         # bits, exactly what the digit sum gives (the higher bits are below 2**-53).
-        return word_to_unit(reverse64(i))
+        for p in range(idx.size):
+            out[r0 + p, col] = word_to_unit(reverse64(idx[p]))
+        return
     K = ks[j]
-    mode = modes[j]
     off = offs[j]
     bk = pows[j, K]
-    q = i // bk
-    low = i - q * bk
-    # Horner over the digits of the low part, least significant first: the first digit
-    # of i is the most significant of the radical inverse. low < 2**53, so the quotient
-    # by b is the float product rounded down, off by at most one.
     rb = inv_b[j]
-    num = 0
-    nd = 0
-    while low > 0:
-        t = np.int64(low * rb)
-        a = low - t * b
-        if a < 0:
-            t -= 1
-            a += b
-        elif a >= b:
-            t += 1
-            a -= b
-        low = t
-        num = num * b + (table[off + a] if mode == 1 else
-                         _digit(mode, b, a, nd, j, table, off, scratch))
-        nd += 1
-    if q == 0:
-        return min(np.float64(num * pows[j, K - nd]) * inv_bk[j], _ONE_MINUS_EPS)
-    # Index beyond b^K: the zero digits up to position K, then the high part's tail.
-    for k in range(nd, K):
-        num = num * b + _digit(mode, b, 0, k, j, table, off, scratch)
-    tail = _radical._tail(q, b, K, mode, j, np.uint64(0), table, off, scratch)
-    return min((num + tail) * inv_bk[j], _ONE_MINUS_EPS)
+    ibk = inv_bk[j]
+    for p in range(idx.size):
+        i = idx[p]
+        q = i // bk
+        low = i - q * bk
+        # Horner over the digits of the low part, least significant first: the first
+        # digit of i is the most significant of the radical inverse. low < 2**53, so the
+        # quotient by b is the float product rounded down, off by at most one.
+        num = 0
+        nd = 0
+        while low > 0:
+            t = np.int64(low * rb)
+            a = low - t * b
+            if a < 0:
+                t -= 1
+                a += b
+            elif a >= b:
+                t += 1
+                a -= b
+            low = t
+            # A table look-up, or for bases whose tables are not kept (_plan's budget)
+            # the recursion.
+            num = num * b + (table[off + a] if off >= 0 else faure_at(b, a, scratch))
+            nd += 1
+        if q == 0:
+            out[r0 + p, col] = min(np.float64(num * pows[j, K - nd]) * ibk, _ONE_MINUS_EPS)
+            continue
+        # Index beyond b^K: the zero digits up to position K, then the high part's tail.
+        for _ in range(nd, K):
+            num = num * b + (table[off] if off >= 0 else faure_at(b, np.int64(0), scratch))
+        tl = _faure_tail(q, b, K, table, offs, j, scratch)
+        out[r0 + p, col] = min((num + tl) * ibk, _ONE_MINUS_EPS)
 
 
-@jit(parallel=True)
-def _radical_rows(key, spp, m, shifted, pixel, index, bases, ks, inv_bk, inv_b, modes, offs,
-                  table, pows, out):
-    """qmc (``shifted == 0``): Halton point ``pixel * spp + index``; rqmc-cp: Hammersley
-    point ``index mod m`` shifted by ``hash(key, pixel, index div m, dim)``."""
-    n, d = out.shape
-    for r in prange(n):
-        scratch = np.empty(128, np.int64)
-        if shifted:
-            rep = index[r] // m
-            i = index[r] - rep * m
-            row_key = hash3(key, pixel[r], rep)
-            h = np.float64(i) / m
-            v = h + to_unit(hash2(row_key, 0))
-            out[r, 0] = v - 1.0 if v >= 1.0 else v
-            for dim in range(1, d):
-                h = _faure_radical_inverse(i, dim - 1, bases, ks, inv_bk, inv_b, modes, offs,
-                                           table, pows, scratch)
-                v = h + to_unit(hash2(row_key, dim))
-                out[r, dim] = min(v - 1.0 if v >= 1.0 else v, _ONE_MINUS_EPS)
-        else:
-            i = pixel[r] * spp + index[r]
-            for dim in range(d):
-                out[r, dim] = _faure_radical_inverse(i, dim, bases, ks, inv_bk, inv_b, modes,
-                                                     offs, table, pows, scratch)
+@jit
+def _halton_rows(lo, hi, spp, pixel, index, bases, ks, inv_bk, inv_b, table, offs, pows, out):
+    """qmc, rows ``lo:hi``: Halton point ``pixel * spp + index``."""
+    scratch = np.empty(128, np.int64)
+    idx = np.empty(hi - lo, np.int64)
+    for r in range(lo, hi):
+        idx[r - lo] = pixel[r] * spp + index[r]
+    for dim in range(out.shape[1]):
+        _faure_column(idx, dim, bases, ks, inv_bk, inv_b, table, offs, pows, scratch, out, lo,
+                      dim)
+
+
+@jit
+def _shifted_hammersley_rows(lo, hi, key, m, pixel, index, bases, ks, inv_bk, inv_b, table,
+                             offs, pows, out):
+    """rqmc-cp, rows ``lo:hi``: Hammersley point ``index mod m`` shifted by
+    ``hash(key, pixel, index div m, dim)``."""
+    d = out.shape[1]
+    scratch = np.empty(128, np.int64)
+    idx = np.empty(hi - lo, np.int64)
+    for r in range(lo, hi):
+        idx[r - lo] = index[r] % m
+    for dim in range(1, d):
+        _faure_column(idx, dim - 1, bases, ks, inv_bk, inv_b, table, offs, pows, scratch, out,
+                      lo, dim)
+    for r in range(lo, hi):
+        rep = index[r] // m
+        i = index[r] - rep * m
+        row_key = hash3(key, pixel[r], rep)
+        h = np.float64(i) / m
+        v = h + to_unit(hash2(row_key, 0))
+        out[r, 0] = v - 1.0 if v >= 1.0 else v
+        for dim in range(1, d):
+            v = out[r, dim] + to_unit(hash2(row_key, dim))
+            out[r, dim] = min(v - 1.0 if v >= 1.0 else v, _ONE_MINUS_EPS)
 
 
 class _RadicalSampler(Sampler):
@@ -143,9 +166,12 @@ class _RadicalSampler(Sampler):
         while self._d_plan < need:
             self._d_plan *= 2
         self._d_plan = min(self._d_plan, MAX_DIMENSION)
-        _, bases, ks, inv, inv_b, modes, offs, table, pows = _tables(self._d_plan)
-        _radical_rows(self.key, self.spp, self.m, self._shifted, pixel, index, bases, ks, inv,
-                      inv_b, modes, offs, table, pows, out)
+        tables = (*_tables(self._d_plan), out)
+        if self._shifted:
+            run_chunks(_shifted_hammersley_rows, out.shape[0], _ROWS, self.key, self.m, pixel,
+                       index, *tables)
+        else:
+            run_chunks(_halton_rows, out.shape[0], _ROWS, self.spp, pixel, index, *tables)
 
 
 class HaltonSampler(_RadicalSampler):
