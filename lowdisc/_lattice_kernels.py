@@ -26,15 +26,6 @@ def rank1_chunk(d: int) -> int:
 
 
 @jit
-def _start_numerators(lo, n, z):
-    """``x[j] = lo z_j mod n``, the numerators of row ``lo``."""
-    x = np.empty(z.size, np.int64)
-    for j in range(z.size):
-        x[j] = (lo * z[j]) % n  # lo < 2**31 and z[j] < 2**31: no overflow
-    return x
-
-
-@jit
 def rank1_rows_wide(lo, hi, n, z, out):
     """out[i, j] = {i z_j / n} for rows ``lo <= i < hi`` (``n <= 2**31``, ``0 <= z_j < n``),
     row by row: for ``d >= 8`` columns a row is long enough for the loop to vectorise.
@@ -45,7 +36,9 @@ def rank1_rows_wide(lo, hi, n, z, out):
     d = out.shape[1]
     n_f = float(n)
     inv_n = 1.0 / n_f
-    x = _start_numerators(lo, n, z)
+    x = np.empty(d, np.int64)
+    for j in range(d):
+        x[j] = (lo * z[j]) % n  # lo < 2**31 and z[j] < 2**31: no overflow
     for i in range(lo, hi):
         for j in range(d):
             out[i, j] = int_ratio(x[j], n_f, inv_n)
@@ -55,13 +48,16 @@ def rank1_rows_wide(lo, hi, n, z, out):
 
 @jit
 def rank1_rows_narrow(lo, hi, n, z, out):
-    """As :func:`rank1_rows_wide`, for fewer than eight columns: columns two at a time
-    down runs of ``_RUN`` rows, whose numerators are a start plus a step table."""
+    """As :func:`rank1_rows_wide`, for fewer than eight columns: down runs of ``_RUN``
+    rows whose numerators are a start plus a step table, two columns per pass (so the
+    stores of a pass fill whole 16-byte pairs when d = 2). One function, not a kernel
+    and a helper: each jitted function is a compile of its own."""
     d = out.shape[1]
     n_f = float(n)
     inv_n = 1.0 / n_f
     # step[j, l] = l z_j mod n, so a run's numerators are (start + step) mod n.
     step = np.empty((d, _RUN + 1), np.int64)
+    x = np.empty(d, np.int64)
     for j in range(d):
         v = 0
         for l in range(_RUN + 1):
@@ -69,44 +65,37 @@ def rank1_rows_narrow(lo, hi, n, z, out):
             v += z[j]
             if v >= n:
                 v -= n
-    x = _start_numerators(lo, n, z)
+        x[j] = (lo * z[j]) % n  # lo < 2**31 and z[j] < 2**31: no overflow
     for t0 in range(lo, hi, _RUN):
-        _narrow_run(n, n_f, inv_n, step, x, out, t0, min(_RUN, hi - t0))
+        m = hi - t0 if hi - t0 < _RUN else _RUN
+        ut = np.uint64(t0)
+        for j in range(0, d - 1, 2):
+            a = x[j]
+            b = x[j + 1]
+            uj = np.uint64(j)
+            uj1 = uj + np.uint64(1)
+            for l in range(np.uint64(m)):
+                u = a + step[uj, l]
+                v = b + step[uj1, l]
+                u = u - n if u >= n else u
+                v = v - n if v >= n else v
+                out[ut + l, uj] = int_ratio(u, n_f, inv_n)
+                out[ut + l, uj1] = int_ratio(v, n_f, inv_n)
+        if d % 2:
+            a = x[d - 1]
+            uj = np.uint64(d - 1)
+            for l in range(np.uint64(m)):
+                u = a + step[uj, l]
+                u = u - n if u >= n else u
+                out[ut + l, uj] = int_ratio(u, n_f, inv_n)
+        for j in range(d):
+            y = x[j] + step[j, m]
+            x[j] = y - n if y >= n else y
 
 
 def rank1_rows(lo: int, hi: int, n: int, z: np.ndarray, out: np.ndarray) -> None:
     """Rows ``lo:hi`` of the lattice ``(n, z)`` by the kernel for its width."""
     (rank1_rows_narrow if out.shape[1] < _NARROW else rank1_rows_wide)(lo, hi, n, z, out)
-
-
-@jit
-def _narrow_run(n, n_f, inv_n, step, x, out, t0, m):
-    """Rows ``t0 .. t0 + m - 1`` of a lattice with few columns, two columns per pass (so
-    the stores of a pass fill whole 16-byte pairs when d = 2), then advance ``x``."""
-    d = x.size
-    ut = np.uint64(t0)
-    for j in range(0, d - 1, 2):
-        a = x[j]
-        b = x[j + 1]
-        uj = np.uint64(j)
-        uj1 = uj + np.uint64(1)
-        for l in range(np.uint64(m)):
-            u = a + step[uj, l]
-            v = b + step[uj1, l]
-            u = u - n if u >= n else u
-            v = v - n if v >= n else v
-            out[ut + l, uj] = int_ratio(u, n_f, inv_n)
-            out[ut + l, uj1] = int_ratio(v, n_f, inv_n)
-    if d % 2:
-        a = x[d - 1]
-        uj = np.uint64(d - 1)
-        for l in range(np.uint64(m)):
-            u = a + step[uj, l]
-            u = u - n if u >= n else u
-            out[ut + l, uj] = int_ratio(u, n_f, inv_n)
-    for j in range(d):
-        y = x[j] + step[j, m]
-        x[j] = y - n if y >= n else y
 
 
 @jit(inline="always")

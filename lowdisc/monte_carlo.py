@@ -42,7 +42,7 @@ def _lhs_rows(lo, hi, key, ranks, out):
     for i in range(lo, hi):
         for j in range(d):
             v = (ranks[i, j] + to_unit(hash4(key, 1, i, j))) / n
-            out[i, j] = min(v, _ONE_MINUS_EPS)
+            out[i, j] = _ONE_MINUS_EPS if _ONE_MINUS_EPS < v else v  # min, no overload
 
 
 @jit

@@ -53,6 +53,8 @@ __all__ = ["owen_scramble"]
 ONE_MINUS_EPS = 1.0 - 2.0**-53
 _TWO_M53 = 2.0**-53
 _M32 = np.uint64(0xFFFFFFFF)
+_K1, _K2 = np.uint64(0x55555555), np.uint64(0x33333333)
+_K4, _K8 = np.uint64(0x0F0F0F0F), np.uint64(0x00FF00FF)
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _EXACT_MAX_BASE = 64  # bases up to this get exactly uniform digit permutations
 _MAX_BASE = 2**31 - 1
@@ -64,10 +66,12 @@ _MAX_BASE = 2**31 - 1
 @jit(inline="always")
 def reverse32(x):
     """The 32 low bits of ``x`` in reverse order (uint64 in, uint64 < 2**32 out)."""
+    # swap neighbouring bits, pairs, nibbles, bytes, then the two halves
     x = np.uint64(x) & _M32
-    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF)):
-        sh, mk = np.uint64(shift), np.uint64(mask)
-        x = ((x >> sh) & mk) | ((x & mk) << sh)
+    x = ((x >> np.uint64(1)) & _K1) | ((x & _K1) << np.uint64(1))
+    x = ((x >> np.uint64(2)) & _K2) | ((x & _K2) << np.uint64(2))
+    x = ((x >> np.uint64(4)) & _K4) | ((x & _K4) << np.uint64(4))
+    x = ((x >> np.uint64(8)) & _K8) | ((x & _K8) << np.uint64(8))
     return ((x >> np.uint64(16)) | (x << np.uint64(16))) & _M32
 
 
@@ -129,23 +133,12 @@ def digit_count(base: int) -> tuple[int, float]:
     return k, 1.0 / p
 
 
-@jit
-def _rank_of(a, b, key):
-    """Image of digit ``a`` under the uniform random permutation of {0..b-1} keyed by
-    ``key``: the rank of a's hash among the b hashes (``b <= 64``). mix64 is a bijection
-    and key + c * golden differ for c < b, so there are no ties."""
-    ha = mix64(np.uint64(key) + np.uint64(a) * _GOLDEN)
-    rank = 0
-    for c in range(b):
-        if mix64(np.uint64(key) + np.uint64(c) * _GOLDEN) < ha:
-            rank += 1
-    return rank
-
-
 # The digit loop comes twice, once per permutation (an exactly uniform ranking for
 # b <= 64, Kensler's hashed permutation above), so that a call compiles only the one its
 # bases need. The permutation of digit k is keyed by hash(seed, b^k + prefix): marker +
-# prefix is a distinct code for every (k, prefix).
+# prefix is a distinct code for every (k, prefix). Small steps are written out in the
+# kernels rather than called: every jitted function is a compile of its own, and
+# ``min`` an overload compiled apart (``c if c < v else v`` is ``min(v, c)`` exactly).
 
 
 @jit
@@ -159,11 +152,19 @@ def owen_digits_exact(digits, b, K, inv_bk, seed, extra):
     ub = np.uint64(b)
     for k in range(K):
         a = digits[k]
-        n_int = n_int * b + _rank_of(a, b, mix64(seed ^ mix64(marker + prefix)))
+        key = mix64(seed ^ mix64(marker + prefix))
+        # a's image is the rank of its hash among the b hashes: a uniform permutation.
+        # mix64 is a bijection and key + c * golden differ for c < b: no ties.
+        ha = mix64(key + np.uint64(a) * _GOLDEN)
+        rank = 0
+        for c in range(b):
+            if mix64(key + np.uint64(c) * _GOLDEN) < ha:
+                rank += 1
+        n_int = n_int * b + rank
         prefix = prefix * ub + np.uint64(a)
         marker *= ub
-    tail = to_unit(hash4(seed, K, prefix, extra))
-    return min((n_int + tail) * inv_bk, ONE_MINUS_EPS)
+    v = (n_int + to_unit(hash4(seed, K, prefix, extra))) * inv_bk
+    return ONE_MINUS_EPS if ONE_MINUS_EPS < v else v
 
 
 @jit
@@ -178,18 +179,8 @@ def owen_digits_hashed(digits, b, K, inv_bk, seed, extra):
         n_int = n_int * b + permute(a, b, mix64(seed ^ mix64(marker + prefix)))
         prefix = prefix * ub + np.uint64(a)
         marker *= ub
-    tail = to_unit(hash4(seed, K, prefix, extra))
-    return min((n_int + tail) * inv_bk, ONE_MINUS_EPS)
-
-
-@jit
-def _index_digits(i, b, K, digits):
-    """The first K digits of the radical inverse of ``i``: i's digits, least significant
-    first."""
-    for k in range(K):
-        q = i // b
-        digits[k] = i - q * b
-        i = q
+    v = (n_int + to_unit(hash4(seed, K, prefix, extra))) * inv_bk
+    return ONE_MINUS_EPS if ONE_MINUS_EPS < v else v
 
 
 @jit
@@ -203,7 +194,8 @@ def _point_digits(v, b, K, digits):
     # b-adic fractions like 1/3 are not floats, and their rounded values must keep
     # their digits.
     t = v * bk
-    n_int = min(np.int64(np.floor(t + t * 2.0**-50)), bk - 1)
+    n_int = np.int64(np.floor(t + t * 2.0**-50))
+    n_int = bk - 1 if bk - 1 < n_int else n_int
     for k in range(K - 1, -1, -1):
         q = n_int // b
         digits[k] = n_int - q * b
@@ -232,7 +224,12 @@ def index_rows_exact(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
     """``out[r, cols[c]]`` = scrambled radical inverse of ``idx[r]`` in ``bases[c] <= 64``."""
     for r in range(lo, hi):
         for c in range(cols.size):
-            _index_digits(idx[r], bases[c], ks[c], digits)
+            b = bases[c]
+            i = idx[r]
+            for k in range(ks[c]):  # the radical inverse's digits: i's, lowest first
+                q = i // b
+                digits[k] = i - q * b
+                i = q
             out[r, cols[c]] = owen_digits_exact(digits, bases[c], ks[c], inv_bk[c], keys[c],
                                                 idx[r])
 
@@ -242,7 +239,12 @@ def index_rows_hashed(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
     """As :func:`index_rows_exact`, for bases above 64."""
     for r in range(lo, hi):
         for c in range(cols.size):
-            _index_digits(idx[r], bases[c], ks[c], digits)
+            b = bases[c]
+            i = idx[r]
+            for k in range(ks[c]):  # the radical inverse's digits: i's, lowest first
+                q = i // b
+                digits[k] = i - q * b
+                i = q
             out[r, cols[c]] = owen_digits_hashed(digits, bases[c], ks[c], inv_bk[c], keys[c],
                                                  idx[r])
 

@@ -33,7 +33,8 @@ def _lhs_rows(lo, hi, key, m, pixel, index, out):
             pk = hash2(row_key, dim)
             stratum = permute(j, m, pk)
             jitter = to_unit(hash2(pk ^ _JITTER, j))
-            out[r, dim] = min((stratum + jitter) / m, _ONE_MINUS_EPS)
+            v = (stratum + jitter) / m
+            out[r, dim] = _ONE_MINUS_EPS if _ONE_MINUS_EPS < v else v  # min, no overload
 
 
 class LatinHypercubeSampler(Sampler):

@@ -40,18 +40,12 @@ _FIBONACCI = [fibonacci(k) for k in range(3, 47)]
 _SHIFT = np.uint64(0xD1B54A32D192ED03)
 
 
-@jit
-def _shift(v, shift_key, dim):
-    """``v`` shifted modulo 1 by the uniform number of ``(shift_key, dim)``, below 1."""
-    v += to_unit(hash2(shift_key, dim))
-    if v >= 1.0:
-        v -= 1.0
-    return min(v, _ONE_MINUS_EPS)
-
-
-# One kernel per sampler, so a first call compiles only its own. Permutations are keyed
-# per (pixel, replication) (lss) or per pixel only (lss-cp: permuted once, rep = -1),
-# shifts per (pixel, replication); the two never share a key.
+# One kernel per sampler, so a first call compiles only its own (and each writes out its
+# few steps rather than calling shared jitted helpers, each of which would be a compile
+# of its own). Permutations are keyed per (pixel, replication) (lss) or per pixel only
+# (lss-cp: permuted once, rep = -1), shifts per (pixel, replication); the two never
+# share a key. A shifted value v in [0, 2) less 1 past 1 is the rotation modulo 1, and
+# ``c if c < v else v`` is ``min(v, c)`` exactly (without compiling min's overload).
 
 
 @jit
@@ -63,7 +57,9 @@ def _shifted_rows(lo, hi, key, m, basis, pixel, index, out):
         j = index[r] - rep * m
         shift_key = hash3(key ^ _SHIFT, pixel[r], rep)
         for dim in range(d):
-            out[r, dim] = _shift(basis[j, dim & 1], shift_key, dim)
+            v = basis[j, dim & 1] + to_unit(hash2(shift_key, dim))
+            v = v - 1.0 if v >= 1.0 else v
+            out[r, dim] = _ONE_MINUS_EPS if _ONE_MINUS_EPS < v else v
 
 
 @jit
@@ -78,7 +74,8 @@ def _permuted_rows(lo, hi, key, m, basis, pixel, index, out):
         for dim in range(d):
             if dim & 1 == 0:
                 row = permute(j, m, hash2(perm_key, dim >> 1))
-            out[r, dim] = min(basis[row, dim & 1], _ONE_MINUS_EPS)
+            v = basis[row, dim & 1]
+            out[r, dim] = _ONE_MINUS_EPS if _ONE_MINUS_EPS < v else v
 
 
 @jit
@@ -94,7 +91,9 @@ def _permuted_shifted_rows(lo, hi, key, m, basis, pixel, index, out):
         for dim in range(d):
             if dim & 1 == 0:
                 row = permute(j, m, hash2(perm_key, dim >> 1))
-            out[r, dim] = _shift(basis[row, dim & 1], shift_key, dim)
+            v = basis[row, dim & 1] + to_unit(hash2(shift_key, dim))
+            v = v - 1.0 if v >= 1.0 else v
+            out[r, dim] = _ONE_MINUS_EPS if _ONE_MINUS_EPS < v else v
 
 
 def _hammersley2(m: int) -> np.ndarray:
