@@ -10,6 +10,44 @@ code holds every kernel it calls, from other modules too: the renderer's one-cal
 (:func:`bdpt.wavefront.trace_chunk`) holds nearly all of them. So a bdpt kernel's cache
 is also stamped with a digest of all of bdpt's modules (:class:`_PackageStampLocator`),
 and an edit to any of them compiles the kernels again rather than running stale code.
+
+What a cold compile costs
+-------------------------
+Measured on the first render of ``glass_sphere`` with an empty cache (about 34 s of CPU
+before the rules below, 2 cores; per-function times from Numba's compile events). Numba
+compiles every kernel a kernel calls as a function of its own, then links its LLVM
+module into the caller's and optimises and compiles the whole again, so code is
+optimised once per level of calls above it:
+
+- **Numba's own work, not LLVM's, is most of it** (about 60 %: typing, lowering, building
+  the IR text in Python), and it grows faster than the size of a function: inlining
+  :mod:`bdpt.connect`'s helpers into :func:`~bdpt.connect.connect` with
+  ``inline="always"`` raised the render's compile from 24 to 28-29 s of CPU, and
+  inlining the subpaths and connections into the chunk kernel as well, to 29 s (the
+  chunk kernel alone then took 21 s). Large kernels stay functions of their own.
+- **Every kernel Python may call gets a CPython wrapper** that unboxes its arguments, and
+  for a namedtuple of arrays that is most of its code: :func:`~bdpt.subpaths.extend`'s
+  LLVM module was 3,371 lines with it and 1,583 without, ``connect._vertex_rows``' 1,660
+  and 507, :func:`~bdpt.camera.camera_project`'s 630 and 99. A helper only kernels call
+  is compiled with ``python=False`` (no CPython or cfunc wrapper); the kernels the chunk
+  kernel calls that Python calls too (the stepwise tracer, tests) have a thin entry
+  point for Python (``start`` calls ``_start``), compiled only when Python calls it.
+- **Each distinct argument type tuple is a compile of its own, and a literal is its own
+  type**: ``extend(..., True, ..., 0, ...)`` and ``extend(..., False, ..., ne, ...)``
+  compiled ``extend`` twice (4.1 and 3.5 s), and likewise ``_vertex_rows``, ``_pack``,
+  ``_side_sums``, ``bsdf_sample``, the dimension pairs (one compile per literal depth). A
+  kernel passes constants to another as ``np.int64(0)`` / ``np.bool_(True)``, typed
+  as their types rather than their values.
+- **Numba's fixed cost per function** is about 0.1 s of CPU (a three-line tuple helper
+  cost 0.07-0.15 s), so the helpers of a few lines (:mod:`bdpt._vec`, the dimension
+  pairs, the camera's and lights' one-liners) are ``inline="always"``: typed in their
+  callers, never compiled alone. A small kernel whose only job is to call others
+  (:func:`~bdpt.subpaths.step`, ``connect._mis_sums``) is inlined too: compiled apart,
+  its module would be a copy of its callees', optimised and compiled once more.
+
+Together these took the first render from about 34 to about 20 s of CPU on the same
+machine (imports and the sampler's compile included; see the commit messages for the
+measurements).
 """
 
 from __future__ import annotations
@@ -21,6 +59,7 @@ from pathlib import Path
 import numba
 import numpy as np
 from numba.core.caching import CacheImpl
+from numba.core.registry import CPUDispatcher
 
 __all__ = ["bind", "jit"]
 
@@ -84,14 +123,35 @@ _OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
 _BOUND: dict = {}
 
 
-def jit(func=None, *, parallel: bool = False, inline: str = "never"):
+class _KernelOnly(CPUDispatcher):
+    """The dispatcher of a kernel compiled without the wrappers that let Python (or a
+    ``cfunc`` pointer) call it: other kernels call it, Python may not."""
+
+    def __call__(self, *args, **kwargs):
+        raise TypeError(f"{self.py_func.__qualname__} is a helper of other kernels, "
+                        f"compiled without a Python entry point: call it from a kernel")
+
+
+def jit(func=None, *, parallel: bool = False, inline: str = "never", python: bool = True):
     """Compile ``func`` with the project's fixed options.
 
-    Usable bare (``@jit``) or with arguments (``@jit(inline="always")``).
+    Usable bare (``@jit``) or with arguments (``@jit(inline="always")``). ``python=False``
+    is for a kernel that only other kernels call: Numba then builds neither its CPython
+    nor its cfunc wrapper (see the module docstring for what that saves), and a call
+    from Python raises TypeError.
     """
 
     def wrap(f):
-        return numba.njit(parallel=parallel, inline=inline, **_OPTIONS)(f)
+        if python or numba.config.DISABLE_JIT:
+            return numba.njit(parallel=parallel, inline=inline, **_OPTIONS)(f)
+        options = dict(_OPTIONS)
+        cache = options.pop("cache")
+        disp = _KernelOnly(py_func=f, locals={}, targetoptions=dict(
+            options, nopython=True, boundscheck=None, parallel=parallel, inline=inline,
+            no_cpython_wrapper=True, no_cfunc_wrapper=True))
+        if cache:
+            disp.enable_caching()
+        return disp
 
     return wrap if func is None else wrap(func)
 

@@ -10,60 +10,60 @@ __all__ = ["add", "cross", "dot", "length", "load", "madd", "mul", "normalize", 
            "sub", "frame", "to_world"]
 
 
-@jit
+@jit(inline="always")
 def load(a, i):
     """Row ``i`` of an ``(n, 3)`` array as a tuple."""
     return (a[i, 0], a[i, 1], a[i, 2])
 
 
-@jit
+@jit(inline="always")
 def add(a, b):
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@jit
+@jit(inline="always")
 def sub(a, b):
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@jit
+@jit(inline="always")
 def mul(a, b):
     return (a[0] * b[0], a[1] * b[1], a[2] * b[2])
 
 
-@jit
+@jit(inline="always")
 def scale(a, s):
     return (a[0] * s, a[1] * s, a[2] * s)
 
 
-@jit
+@jit(inline="always")
 def madd(a, b, s):
     """``a + s b``."""
     return (a[0] + s * b[0], a[1] + s * b[1], a[2] + s * b[2])
 
 
-@jit
+@jit(inline="always")
 def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@jit
+@jit(inline="always")
 def cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@jit
+@jit(inline="always")
 def length(a):
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
-@jit
+@jit(inline="always")
 def normalize(a):
     inv = 1.0 / math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
     return (a[0] * inv, a[1] * inv, a[2] * inv)
 
 
-@jit
+@jit(inline="always")
 def frame(n):
     """Two unit tangents completing unit ``n`` to an orthonormal basis.
 
@@ -78,7 +78,7 @@ def frame(n):
     return t, u
 
 
-@jit
+@jit(inline="always")
 def to_world(local, n):
     """``local`` given in the frame (t, u, n) of :func:`frame`, in world coordinates."""
     t, u = frame(n)

@@ -97,7 +97,7 @@ def cos_sin_2pi(u):
     return (-a if q == 1 or q == 2 else a), (-b if q >= 2 else b)
 
 
-@jit
+@jit(inline="always")
 def is_delta(mtype):
     """Whether the material scatters only into discrete (specular) directions."""
     return mtype != DIFFUSE
@@ -116,7 +116,7 @@ def fresnel_dielectric(cos_i, eta):
     return 0.5 * (rs * rs + rp * rp)
 
 
-@jit
+@jit(inline="always")
 def bsdf_eval(mtype, rgb, n, wo, wi):
     """f_s(wo, wi) as an rgb tuple (zero across the surface and for delta materials)."""
     if mtype == DIFFUSE and dot(n, wo) * dot(n, wi) > 0.0:
@@ -124,7 +124,7 @@ def bsdf_eval(mtype, rgb, n, wo, wi):
     return (0.0, 0.0, 0.0)
 
 
-@jit
+@jit(inline="always")
 def bsdf_pdf(mtype, n, wo, wi):
     """Solid-angle density of ``bsdf_sample`` producing ``wi`` (0 for delta materials)."""
     if mtype == DIFFUSE:
@@ -135,7 +135,7 @@ def bsdf_pdf(mtype, n, wo, wi):
     return 0.0
 
 
-@jit
+@jit(python=False)
 def delta_factor(mtype, ior, n, wo, wi):
     """The delta coefficient of a specular event wo -> wi (see the module Notes).
 
@@ -157,7 +157,7 @@ def delta_factor(mtype, ior, n, wo, wi):
     return choice * side * side * abs(ci)
 
 
-@jit
+@jit(python=False)
 def bsdf_sample(mtype, rgb, ior, n, wo, u0, u1, radiance):
     """Sample ``wi`` given ``wo``.
 

@@ -118,7 +118,7 @@ class Camera:
         return out
 
 
-@jit
+@jit(inline="always")
 def camera_tuple(cam):
     """The camera array as a tuple, for kernels to pass to the helpers below without
     reference counting inside their loops."""
@@ -126,7 +126,7 @@ def camera_tuple(cam):
             cam[10], cam[11], cam[12], cam[13], cam[14], cam[15], cam[16], cam[17], cam[18])
 
 
-@jit
+@jit(python=False)
 def camera_ray(cam, px, py, u0, u1):
     """Direction through raster point (px + u0, py + u1) and cos θ to the optical axis."""
     x = (2.0 * (px + u0) / cam[_W] - 1.0) * cam[_TANW]
@@ -138,25 +138,25 @@ def camera_ray(cam, px, py, u0, u1):
     return (d[0] * inv, d[1] * inv, d[2] * inv), inv
 
 
-@jit
+@jit(inline="always")
 def camera_position(cam):
     return (cam[_POS], cam[_POS + 1], cam[_POS + 2])
 
 
-@jit
+@jit(inline="always")
 def camera_pdf_dir(cam, cos_theta):
     """Solid-angle density 1 / (A cos³ θ) of a primary ray over the whole film."""
     return 1.0 / (cam[_AREA] * cos_theta * cos_theta * cos_theta)
 
 
-@jit
+@jit(inline="always")
 def camera_importance(cam, cos_theta):
     """W_e = 1 / (A cos⁴ θ): importance of the whole film (Veach's W_e⁽¹⁾)."""
     c2 = cos_theta * cos_theta
     return 1.0 / (cam[_AREA] * c2 * c2)
 
 
-@jit
+@jit(python=False)
 def camera_project(cam, p):
     """Project world point ``p`` to the film.
 

@@ -129,7 +129,7 @@ def slot_count(kmax: int) -> int:
     return kmax * (kmax + 3) // 2
 
 
-@jit
+@jit(python=False)
 def _scratch_layout(kmax):
     """Where the parts of :func:`connect`'s scratch start: a block's eye vertices, the L
     and E sums, the work rows, then the end (the light vertices come first, at 0)."""
@@ -149,6 +149,16 @@ def scratch_size(kmax: int) -> int:
 @jit
 def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, splat_to, o32,
             d32, t32, pending, invalid, scratch):
+    """:func:`_connect` for calls from Python (the stepwise tracer, tests). The chunk
+    kernel calls :func:`_connect` itself, so a render compiles no Python entry point for
+    it."""
+    return _connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat,
+                    splat_to, o32, d32, t32, pending, invalid, scratch)
+
+
+@jit(python=False)
+def _connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, splat_to, o32,
+             d32, t32, pending, invalid, scratch):
     """Evaluate every enabled strategy of paths ``lo .. hi``.
 
     A contribution whose visibility is known (s = 0) is added to ``own[i]``, the path's
@@ -173,11 +183,11 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     # the vertices the subpaths have room for (fewer when strategies are switched off)
     nE = min(nE_max, E.pos.shape[1])
     nL = min(nL_max, L.pos.shape[1])
-    ns = 0
+    ns = np.int64(0)  # a literal 0 would type _pack's first call apart from the others
     for b0 in range(lo, hi, BLOCK):
         n = min(hi, b0 + BLOCK) - b0
-        _vertex_rows(G, E, b0, n, nE, VE, True)
-        _vertex_rows(G, L, b0, n, nL, VL, False)
+        _vertex_rows(G, E, b0, n, nE, VE, np.bool_(True))  # not literals: one signature
+        _vertex_rows(G, L, b0, n, nL, VL, np.bool_(False))
         for r in range(_SUM * _ROW, (_BAD + 1) * _ROW):
             work[r] = 0.0
         for i in range(b0, b0 + n):
@@ -218,7 +228,7 @@ def connect(G, cam_array, kmax, enabled, heuristic, E, L, lo, hi, own, splat, sp
     return ns
 
 
-@jit
+@jit(python=False)
 def _vertex_rows(G, W, b0, n, nV, rows, eye):
     """Lay the first ``nV`` vertices of subpaths ``b0 .. b0 + n`` of ``W`` out as rows
     (the module's fields); vertices past a subpath's end get rows that connect nowhere.
@@ -303,7 +313,7 @@ def _surface(mtype, rgb, n, beta, wp, cp, beta_first):
     return side, fr, fg, fb, abs(cos_p) * _INV_PI * cp
 
 
-@jit
+@jit(inline="always")
 def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
     """E_{k,v} into ``TE`` and L_{k,a} into ``TL``, row by row, for the first ``nE``
     eye and ``nL`` light vertices (the module docstring: the walk of Veach's eq. 10.9 from
@@ -313,32 +323,34 @@ def _mis_sums(kmax, enabled, power, nE, nL, VE, VL, TE, TL, n, work):
     for k in range(1, kmax + 1):
         # eye side: strategies (k - v, v + 1) connect at z_v, v = 1 .. k (z0 connects
         # nowhere), so enabled[s, t] is the eye side's on[t, s]
-        _side_sums(k, enabled.T, 1, nE, kmax + 1, VE, TE, power, acc_a, acc_b, n)
+        _side_sums(k, enabled, np.bool_(True), nE, kmax + 1, VE, TE, power, acc_a, acc_b, n)
         # light side: strategies (a + 1, k - a) connect at y_a, a = 0 .. k - 1
-        _side_sums(k, enabled, 0, nL, kmax, VL, TL, power, acc_a, acc_b, n)
+        _side_sums(k, enabled, np.bool_(False), nL, kmax, VL, TL, power, acc_a, acc_b, n)
 
 
-@jit
-def _side_sums(k, on, first, count, n_max, V, T, power, acc_a, acc_b, n):
+@jit(python=False)
+def _side_sums(k, enabled, eye, count, n_max, V, T, power, acc_a, acc_b, n):
     """One side's sums for the strategies of length ``k`` connecting at its vertices
     ``j = first ..`` (of the ``count`` it has rows for; ``T`` holds ``n_max`` rows a
     length): ``on[m, k + 1 - m]`` is whether the strategy of length ``k`` that takes
-    ``m`` vertices from this side is enabled (``enabled`` for the light side, its
-    transpose for the eye side)."""
+    ``m`` vertices from this side is enabled, ``enabled`` for the light side and its
+    transpose for the eye side (``eye``: first = 1, as z0 connects nowhere), indexed
+    here rather than passed transposed, which would type the kernel a second time."""
+    first = 1 if eye else 0
     for c in range(n):
         acc_a[c] = 0.0
         acc_b[c] = 0.0
     for j in range(first, min(k + first, count)):
         has1, has2 = j >= first + 1, j >= first + 2
-        on1 = on[j, k + 1 - j]
-        on2 = has1 and on[j - 1, k + 2 - j]
+        on1 = enabled[k + 1 - j, j] if eye else enabled[j, k + 1 - j]
+        on2 = has1 and (enabled[k + 2 - j, j - 1] if eye else enabled[j - 1, k + 2 - j])
         _side_row(V[j * _V:(j + 1) * _V], V[max(j - 1, 0) * _V:(max(j - 1, 0) + 1) * _V],
                   V[max(j - 2, 0) * _V:(max(j - 2, 0) + 1) * _V], has1, has2, on1, on2,
                   power, acc_a, acc_b, T[(k * n_max + j) * _ROW:(k * n_max + j + 1) * _ROW],
                   n)
 
 
-@jit
+@jit(inline="always")
 def _side_row(x, x1, x2, has1, has2, on1, on2, power, acc_a, acc_b, out, n):
     """One side's sum for a connection at vertex ``x`` (its predecessors ``x1``, ``x2``
     where ``has1``, ``has2``; ``on1``, ``on2`` whether the strategies connecting one and
@@ -372,7 +384,7 @@ def _side_row(x, x1, x2, has1, has2, on1, on2, power, acc_a, acc_b, out, n):
         acc_a[c] = 0.0 if rt == 0.0 else rt * (on + acc_a[c])
 
 
-@jit
+@jit(python=False)
 def _hit_light(z, te, power, mis, n, work):
     """s = 0: the eye vertex ``z`` on a light adds α^E L_e, weighted, to its path's sum."""
     for c in range(n):
@@ -408,7 +420,7 @@ def _result(cr, cg, cb, wgt, some, ox, oy, oz, qx, qy, qz):
     return cr, cg, cb, ox, oy, oz, qx - ox, qy - oy, qz - oz, flag
 
 
-@jit
+@jit(python=False)
 def _join(y, z, te, tl, power, mis, eps, n, work):
     """s >= 1, t >= 2: connect the light vertex ``y`` and the eye vertex ``z`` of every
     path; the contribution, its shadow segment and flag go to the work rows."""
@@ -456,7 +468,7 @@ def _join(y, z, te, tl, power, mis, eps, n, work):
             work[f * _ROW + c] = r[f]
 
 
-@jit
+@jit(python=False)
 def _to_camera(y, tl, cam, power, mis, eps, n, work):
     """t = 1: connect the light vertex ``y`` of every path to the pinhole (its pixel to
     the work rows too, -1 outside the film)."""
@@ -494,7 +506,7 @@ def _to_camera(y, tl, cam, power, mis, eps, n, work):
         work[_OPIX * _ROW + c] = np.float64(pix if ok else -1)
 
 
-@jit
+@jit  # tests call it from Python
 def _sphere_blocks(cx, cy, cz, r, n, work):
     """Drop the shadow rays of the work rows that the sphere (centre, radius) blocks
     (:func:`~bdpt.geometry.ray_sphere` on the segment, without branches)."""
@@ -521,7 +533,7 @@ def _sphere_blocks(cx, cy, cz, r, n, work):
         work[_OFLAG * _ROW + c] = _SKIP if blocked and f == _RAY else f
 
 
-@jit
+@jit(python=False)
 def _pack(work, b0, n, s, t, ns, o32, d32, t32, pending, splat, splat_to):
     """Pack a strategy's shadow rays, path by path, from row ``ns`` (for :func:`resolve`);
     returns the next row.
@@ -567,7 +579,7 @@ def _pack(work, b0, n, s, t, ns, o32, d32, t32, pending, splat, splat_to):
     return ns
 
 
-@jit
+@jit(inline="always")
 def resolve(occluded, pending, m, own, splat_to):
     """Apply Embree's answers to the ``m`` shadow rays :func:`connect` packed
     (``occluded[e] >= 0`` where blocked): ``pending = (row, splat_index, c)`` of ray ``e``

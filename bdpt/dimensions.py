@@ -30,14 +30,14 @@ from ._jit import jit
 __all__ = ["dims_needed", "eye_pair", "layout", "light_pair"]
 
 
-@jit
+@jit(inline="always")
 def eye_pair(depth):
     """First of the two dims deciding the eye subpath at ``depth`` (0: the film point,
     d >= 1: the scattering at z_d)."""
     return 4 * depth
 
 
-@jit
+@jit(inline="always")
 def light_pair(depth):
     """First of the two dims deciding the light subpath at ``depth`` (0: the point y0,
     d >= 1: the direction leaving y_{d-1})."""

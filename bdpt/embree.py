@@ -189,7 +189,7 @@ def ray_buffer() -> np.ndarray:
     return raw[skip:skip + _RAY_HIT_WORDS]
 
 
-@jit
+@jit(python=False)
 def _fill_ray(rh, w, o32, d32, tfar32, i):
     rh[0] = o32[i, 0]
     rh[1] = o32[i, 1]

@@ -402,7 +402,7 @@ def _is_closed(vertices, faces) -> bool:
 # that do take scene arrays (closest_hit, spheres_block) are inlined into their callers
 # (inline="always"), so no call and no reference count is left in the loop.
 
-@jit
+@jit(python=False)
 def ray_sphere(cx, cy, cz, r, o, d):
     """Nearest t > 0 where the ray o + t d meets the sphere, inf if none (``d`` of any
     length: t counts in units of it, so a segment o -> o + d is t in (0, 1))."""
@@ -426,7 +426,7 @@ def ray_sphere(cx, cy, cz, r, o, d):
     return t1 if t1 > 0.0 else np.inf
 
 
-@jit
+@jit(inline="always")
 def sphere_point(cx, cy, cz, r, sign, o, d, t):
     """Hit position (projected back onto the sphere) and normal (times ``sign``)."""
     radial = normalize((o[0] + t * d[0] - cx, o[1] + t * d[1] - cy, o[2] + t * d[2] - cz))
@@ -470,7 +470,7 @@ def spheres_block(sc, sr, o, d, tmax):
     return False
 
 
-@jit
+@jit(inline="always")
 def offset_origin(eps, p, n, w):
     """``p`` moved ``eps`` along ``n`` to the side direction ``w`` leaves towards."""
     s = eps if dot(n, w) > 0.0 else -eps

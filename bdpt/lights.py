@@ -51,14 +51,14 @@ def build_lights(n_tri, tri_area, tri_emission, sph_r, sph_emission):
             np.ascontiguousarray(emission[lit]))
 
 
-@jit
+@jit(inline="always")
 def triangle_point(p0, e1, e2, u0, u1):
     """A uniform point of the triangle p0 + a e1 + b e2 (a, b >= 0, a + b <= 1)."""
     s = math.sqrt(u0)
     return madd(madd(p0, e1, s * (1.0 - u1)), e2, s * u1)
 
 
-@jit
+@jit(python=False)
 def sphere_surface_point(c, r, sign, u0, u1):
     """A uniform point of the sphere and its normal (outward times ``sign``)."""
     z = 1.0 - 2.0 * u0
@@ -68,7 +68,7 @@ def sphere_surface_point(c, r, sign, u0, u1):
     return madd(c, d, r), scale(d, sign)
 
 
-@jit
+@jit(python=False)
 def light_slot(cdf, u):
     """Index ``i`` with cdf[i-1] <= u < cdf[i] and ``u`` rescaled to [0, 1) within it
     (called once per path; one array argument)."""
@@ -85,7 +85,7 @@ def light_slot(cdf, u):
     return lo, min(max(v, 0.0), _ONE_MINUS)
 
 
-@jit
+@jit(python=False)
 def emission_sample(n, u0, u1):
     """A cosine-weighted direction on the front of ``n`` and its solid-angle density."""
     r = math.sqrt(u0)
@@ -94,7 +94,7 @@ def emission_sample(n, u0, u1):
     return to_world((r * c, r * s, z), n), z * _INV_PI
 
 
-@jit
+@jit(inline="always")
 def emission_pdf(n, w):
     """Solid-angle density of :func:`emission_sample` (L_e⁽¹⁾ is this over cos θ)."""
     c = dot(n, w)

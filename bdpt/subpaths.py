@@ -90,6 +90,16 @@ def allocate(n: int, vertices: int) -> tuple[Walk, RayState]:
 @jit
 def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi, rows, o32, d32,
           tfar32):
+    """:func:`_start` for calls from Python (the stepwise tracer, tests). The chunk kernel
+    calls :func:`_start` itself, so a render compiles no Python entry point for it: the
+    entry point's unboxing of a scene's and four subpaths' arrays would be most of it."""
+    return _start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi, rows, o32,
+                  d32, tfar32)
+
+
+@jit(python=False)
+def _start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi, rows, o32, d32,
+           tfar32):
     """Depth 0 for paths ``lo .. hi``: the camera vertex z0 and its ray through the film
     point (dims 0, 1), the light vertex y0 (dims 2, 3) and its emission ray (dims 6, 7).
 
@@ -184,7 +194,7 @@ def start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, lo, hi, rows
     return ne, m
 
 
-@jit
+@jit(inline="always")
 def _scatter_pdf(mtype, ior, n, w_from, w_to):
     """Density of a surface vertex (normal ``n``) sending its walk towards ``w_to`` having
     arrived from ``w_from``: solid angle, or the delta factor for specular materials."""
@@ -193,7 +203,7 @@ def _scatter_pdf(mtype, ior, n, w_from, w_to):
     return delta_factor(mtype, ior, n, w_from, w_to)
 
 
-@jit
+@jit(python=False)
 def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertices, lo, hi,
            o32, d32, tfar32, packed):
     """One depth of the eye (``eye``) or light subpaths: turn the hits of the rays of
@@ -297,7 +307,7 @@ def extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, W, R, eye, max_vertice
     return packed
 
 
-@jit
+@jit(inline="always")
 def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max_eye,
          max_light, o32, d32, tfar32):
     """One depth of the subpaths with rays: Embree's answers for their rays (``rows[:ne]``
@@ -307,8 +317,13 @@ def step(G, cam_array, u, rows, tfar, prim_tri, bu, bv, ne, m, E, ER, L, LR, max
 
     One kernel call per depth where two would do: every call from Python unpacks its
     dozens of arrays holding the GIL, which the other render threads then wait for.
+    Inlined into the chunk kernel (its body is the two calls): compiled apart, its
+    module would be a copy of :func:`extend`'s, optimised and compiled once more.
     """
-    ne_next = extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, E, ER, True, max_eye, 0,
-                     ne, o32, d32, tfar32, 0)
-    return ne_next, extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR, False,
-                           max_light, ne, m, o32, d32, tfar32, ne_next)
+    # the constants as NumPy scalars: a literal argument is typed as its value, and each
+    # value would compile extend again
+    zero = np.int64(0)
+    ne_next = extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, E, ER, np.bool_(True),
+                     max_eye, zero, ne, o32, d32, tfar32, zero)
+    return ne_next, extend(G, cam_array, u, rows, tfar, prim_tri, bu, bv, L, LR,
+                           np.bool_(False), max_light, ne, m, o32, d32, tfar32, ne_next)

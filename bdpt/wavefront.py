@@ -12,10 +12,12 @@ to give it back; the answers are the same bit for bit (a test renders both ways)
 
 from __future__ import annotations
 
+import numpy as np
+
 from ._jit import jit
-from .connect import connect, resolve
+from .connect import _connect, resolve
 from .embree import intersect, occluded
-from .subpaths import start, step
+from .subpaths import _start, step
 
 __all__ = ["trace_chunk"]
 
@@ -37,8 +39,9 @@ def trace_chunk(G, scene, cam_array, kmax, enabled, heuristic, pixel, u, n, E, E
     """
     rows, o32, d32, tf32 = rays
     prim, bu, bv = hits
-    ne, m = start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, 0, n, rows, o32,
-                  d32, tf32)
+    zero = np.int64(0)  # a literal 0 would type _start and _connect apart from Python's calls
+    ne, m = _start(G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, zero, n, rows,
+                   o32, d32, tf32)
     traced = 0
     while m:
         traced += m
@@ -46,8 +49,8 @@ def trace_chunk(G, scene, cam_array, kmax, enabled, heuristic, pixel, u, n, E, E
         ne, m = step(G, cam_array, u, rows, tf32, prim, bu, bv, ne, m, E, ER, L, LR,
                      max_eye, max_light, o32, d32, tf32)
     so32, sd32, st32 = shadow
-    m = connect(G, cam_array, kmax, enabled, heuristic, E, L, 0, n, own, splat, splat_to,
-                so32, sd32, st32, pending, bad, scratch)
+    m = _connect(G, cam_array, kmax, enabled, heuristic, E, L, zero, n, own, splat, splat_to,
+                 so32, sd32, st32, pending, bad, scratch)
     if m:
         occluded(scene, so32, sd32, st32, blocked, m, rh)
         resolve(blocked, pending, m, own, splat_to)
