@@ -125,20 +125,18 @@ def _min_same_side(hi, li, si, hj, lj, sj):
 
 
 @jit(inline="always")
-def _times(bh, bl, j, fh, fl, first):
-    # (bh[j], bl[j]) *= fh + fl; the first factor is stored as it is.
-    if first:
-        bh[j] = fh
-        bl[j] = fl
-        return
+def _times(bh, bl, j, fh, fl):
+    # (bh[j], bl[j]) *= fh + fl.
     p = bh[j] * fh
     bl[j] = fma(bh[j], fl, fma(bl[j], fh, fma(bh[j], fh, -p)))
     bh[j] = p
 
 
 # The pair factors: (bh[q], bl[q]) = prod_k f(x_ik, x_jk) for j = j0 + q < j0 + m, as a
-# double-double. One loop over j per coordinate, so the compiler vectorises it. Each
-# factor is formed as an (almost) exact double-double F + f from the exact difference
+# double-double. One loop over j per coordinate, so the compiler vectorises it (the
+# first coordinate's loop stores, the others multiply: a branch on the coordinate
+# inside the loop kept the mixture kernel from vectorising). Each factor is formed as
+# an (almost) exact double-double F + f from the exact difference
 # t = |x_i - x_j| = th + tl: error-free transformations for the part in th, the
 # first-order term f'(th) tl for the rest (the neglected tl**2 is below 2**-106). With
 # a = x - 1/2, the centered and mixture kernels use the identity
@@ -146,57 +144,101 @@ def _times(bh, bl, j, fh, fl, first):
 # makes their factors exact too. A product step multiplies (h, l) by F + f:
 # h' = fl(h F), l' = l F + h f + (h F - h'), the last term exact by FMA.
 
-def _l2_star_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
+@jit(inline="always")
+def _l2_star_factor(xi, xj):
     # 1 - max(xi, xj); Fast2Sum as 1 >= max
+    xm = xj if xj > xi else xi  # max(xi, xj) as the builtin selects
+    fh = 1.0 - xm
+    return fh, (-xm) - (fh - 1.0)
+
+
+@jit(inline="always")
+def _centered_factor(hi, li, si, hj, lj, sj):
+    # 1 + min(|a_i|, |a_j|) on one side, else 1
+    mh, ml = _min_same_side(hi, li, si, hj, lj, sj)
+    fh = 1.0 + mh
+    return fh, (mh - (fh - 1.0)) + ml
+
+
+@jit(inline="always")
+def _wraparound_factor(xi, xj):
+    # 3/2 - t (1 - t)
+    th, tl = _abs_difference(xi, xj)
+    wh = 1.0 - th
+    wl = (-th) - (wh - 1.0)
+    ph = th * wh
+    pe = fma(th, wl, fma(th, wh, -ph))
+    fh = 1.5 - ph
+    return fh, fma(2.0 * th - 1.0, tl, ((-ph) - (fh - 1.5)) - pe)
+
+
+@jit(inline="always")
+def _mixture_factor(xi, hi, li, si, xj, hj, lj, sj):
+    # 15/8 - t (1 - t/2) - min(|a_i|, |a_j|)/2 on one side
+    th, tl = _abs_difference(xi, xj)
+    mh, ml = _min_same_side(hi, li, si, hj, lj, sj)
+    wh = 1.0 - 0.5 * th
+    wl = (-0.5 * th) - (wh - 1.0)
+    ph = th * wh
+    pe = fma(th, wl, fma(th, wh, -ph))
+    gh, ge = two_sum(ph, 0.5 * mh)
+    fh = 1.875 - gh
+    return fh, fma(th - 1.0, tl, ((-gh) - (fh - 1.875)) - ge - pe - 0.5 * ml)
+
+
+@jit(inline="always")
+def _symmetric_factor(xi, xj):
+    # scaled by 1/2 per coordinate: 1 - t
+    th, tl = _abs_difference(xi, xj)
+    fh = 1.0 - th
+    return fh, ((-th) - (fh - 1.0)) - tl
+
+
+def _l2_star_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
     for k in range(xt.shape[0]):
-        first = k == 0
         xi = xt[k, i]
         xk = xt[k, j0:j0 + m]
-        for j in range(m):
-            xm = xk[j] if xk[j] > xi else xi  # max(xi, xk[j])
-            fh = 1.0 - xm
-            fl = (-xm) - (fh - 1.0)
-            _times(bh, bl, j, fh, fl, first)
+        if k == 0:
+            for j in range(m):
+                bh[j], bl[j] = _l2_star_factor(xi, xk[j])
+        else:
+            for j in range(m):
+                fh, fl = _l2_star_factor(xi, xk[j])
+                _times(bh, bl, j, fh, fl)
 
 
 def _centered_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
-    # 1 + min(|a_i|, |a_j|) on one side, else 1
     for k in range(xt.shape[0]):
-        first = k == 0
         hi = ah[k, i]
         li = al[k, i]
         si = side[k, i]
         hk = ah[k, j0:j0 + m]
         lk = al[k, j0:j0 + m]
         sk = side[k, j0:j0 + m]
-        for j in range(m):
-            mh, ml = _min_same_side(hi, li, si, hk[j], lk[j], sk[j])
-            fh = 1.0 + mh
-            fl = (mh - (fh - 1.0)) + ml
-            _times(bh, bl, j, fh, fl, first)
+        if k == 0:
+            for j in range(m):
+                bh[j], bl[j] = _centered_factor(hi, li, si, hk[j], lk[j], sk[j])
+        else:
+            for j in range(m):
+                fh, fl = _centered_factor(hi, li, si, hk[j], lk[j], sk[j])
+                _times(bh, bl, j, fh, fl)
 
 
 def _wraparound_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
-    # 3/2 - t (1 - t)
     for k in range(xt.shape[0]):
-        first = k == 0
         xi = xt[k, i]
         xk = xt[k, j0:j0 + m]
-        for j in range(m):
-            th, tl = _abs_difference(xi, xk[j])
-            wh = 1.0 - th
-            wl = (-th) - (wh - 1.0)
-            ph = th * wh
-            pe = fma(th, wl, fma(th, wh, -ph))
-            fh = 1.5 - ph
-            fl = fma(2.0 * th - 1.0, tl, ((-ph) - (fh - 1.5)) - pe)
-            _times(bh, bl, j, fh, fl, first)
+        if k == 0:
+            for j in range(m):
+                bh[j], bl[j] = _wraparound_factor(xi, xk[j])
+        else:
+            for j in range(m):
+                fh, fl = _wraparound_factor(xi, xk[j])
+                _times(bh, bl, j, fh, fl)
 
 
 def _mixture_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
-    # 15/8 - t (1 - t/2) - min(|a_i|, |a_j|)/2 on one side
     for k in range(xt.shape[0]):
-        first = k == 0
         xi = xt[k, i]
         hi = ah[k, i]
         li = al[k, i]
@@ -205,30 +247,26 @@ def _mixture_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
         hk = ah[k, j0:j0 + m]
         lk = al[k, j0:j0 + m]
         sk = side[k, j0:j0 + m]
-        for j in range(m):
-            th, tl = _abs_difference(xi, xk[j])
-            mh, ml = _min_same_side(hi, li, si, hk[j], lk[j], sk[j])
-            wh = 1.0 - 0.5 * th
-            wl = (-0.5 * th) - (wh - 1.0)
-            ph = th * wh
-            pe = fma(th, wl, fma(th, wh, -ph))
-            gh, ge = two_sum(ph, 0.5 * mh)
-            fh = 1.875 - gh
-            fl = fma(th - 1.0, tl, ((-gh) - (fh - 1.875)) - ge - pe - 0.5 * ml)
-            _times(bh, bl, j, fh, fl, first)
+        if k == 0:
+            for j in range(m):
+                bh[j], bl[j] = _mixture_factor(xi, hi, li, si, xk[j], hk[j], lk[j], sk[j])
+        else:
+            for j in range(m):
+                fh, fl = _mixture_factor(xi, hi, li, si, xk[j], hk[j], lk[j], sk[j])
+                _times(bh, bl, j, fh, fl)
 
 
 def _symmetric_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):
-    # scaled by 1/2 per coordinate: 1 - t
     for k in range(xt.shape[0]):
-        first = k == 0
         xi = xt[k, i]
         xk = xt[k, j0:j0 + m]
-        for j in range(m):
-            th, tl = _abs_difference(xi, xk[j])
-            fh = 1.0 - th
-            fl = ((-th) - (fh - 1.0)) - tl
-            _times(bh, bl, j, fh, fl, first)
+        if k == 0:
+            for j in range(m):
+                bh[j], bl[j] = _symmetric_factor(xi, xk[j])
+        else:
+            for j in range(m):
+                fh, fl = _symmetric_factor(xi, xk[j])
+                _times(bh, bl, j, fh, fl)
 
 
 def _pair_factors(kind, xt, ah, al, side, i, j0, m, bh, bl):

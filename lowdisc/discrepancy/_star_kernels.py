@@ -47,15 +47,12 @@ from .._jit import jit
 from .._threads import run_chunks
 
 
-@jit
 def star1d(xs):
     """Exact star discrepancy of sorted one-dimensional points:
     max_i max(i/n - x_(i), x_(i) - (i - 1)/n)."""
     n = xs.shape[0]
-    best = 0.0
-    for i in range(n):
-        best = max(best, (i + 1) / n - xs[i], xs[i] - i / n)
-    return best
+    i = np.arange(n)
+    return max(0.0, float(np.max(np.maximum((i + 1) / n - xs, xs - i / n))))
 
 
 @jit
@@ -93,9 +90,10 @@ def _add_suffix(start, size, block, cnt, lazy, dirty):
     if start >= size:
         return
     b0 = start // block
-    for k in range(start, min((b0 + 1) * block, size)):
+    end = (b0 + 1) * block
+    for k in range(start, end if end < size else size):
         cnt[k] += 1
-    dirty[b0] = True
+    dirty[b0] = 1
     for b in range(b0 + 1, (size + block - 1) // block):
         lazy[b] += 1
 
@@ -119,22 +117,37 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
     pos = np.empty(m, np.int64)
     for k in range(m):
         pos[order[k]] = k
-    block = max(4, int(np.sqrt(size_p)))
+    block = 4  # max(4, floor(sqrt(size_p)))
+    while (block + 1) * (block + 1) <= size_p:
+        block += 1
     nb = (size_p + block - 1) // block
+    # One allocator (np.empty of int64) for every table: each other one is a compile.
     # delta_plus: c_k = #active with position < k; value a * G[k] - c_k / n.
-    cnt_p = np.zeros(size_p, np.int64)
-    lazy_p = np.zeros(nb, np.int64)
+    cnt_p = np.empty(size_p, np.int64)
+    lazy_p = np.empty(nb, np.int64)
     hull_p = np.empty(size_p, np.int64)
-    hlen_p = np.zeros(nb, np.int64)
-    ptr_p = np.zeros(nb, np.int64)
-    dirty_p = np.ones(nb, np.bool_)
+    hlen_p = np.empty(nb, np.int64)
+    ptr_p = np.empty(nb, np.int64)
+    dirty_p = np.empty(nb, np.int64)
     # delta_minus: e_k = #active with position <= k; value e_k / n - a * G[k].
-    cnt_m = np.zeros(size_p, np.int64)
-    lazy_m = np.zeros(nb, np.int64)
+    cnt_m = np.empty(size_p, np.int64)
+    lazy_m = np.empty(nb, np.int64)
     hull_m = np.empty(size_p, np.int64)
-    hlen_m = np.zeros(nb, np.int64)
-    ptr_m = np.zeros(nb, np.int64)
-    dirty_m = np.ones(nb, np.bool_)
+    hlen_m = np.empty(nb, np.int64)
+    ptr_m = np.empty(nb, np.int64)
+    dirty_m = np.empty(nb, np.int64)
+    for k in range(size_p):
+        cnt_p[k] = 0
+        cnt_m[k] = 0
+    for b in range(nb):
+        lazy_p[b] = 0
+        hlen_p[b] = 0
+        ptr_p[b] = 0
+        dirty_p[b] = 1
+        lazy_m[b] = 0
+        hlen_m[b] = 0
+        ptr_m[b] = 0
+        dirty_m[b] = 1
     best_p = floor
     best_m = floor
     # The hull's sign as int64, not a literal: one compile of _build_hull.
@@ -145,7 +158,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
         s = scale_plus * a
         for b in range(nb):
             lo = b * block
-            hi = min(lo + block, size_p)
+            hi = lo + block if lo + block < size_p else size_p
             off = lazy_p[b]
             # G grows and c_k does not fall within a block: a bound on its values.
             if s * G[hi - 1] - (cnt_p[lo] + off) / n_norm <= best_p:
@@ -153,7 +166,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
             if dirty_p[b]:
                 hlen_p[b] = _build_hull(G, cnt_p, minus_one, lo, hi, hull_p)
                 ptr_p[b] = 0
-                dirty_p[b] = False
+                dirty_p[b] = 0
             length = hlen_p[b]
             q = ptr_p[b]
             k = hull_p[lo + q]
@@ -166,7 +179,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
                 q += 1
                 v = v2
             ptr_p[b] = q
-            best_p = max(best_p, v)
+            best_p = v if v > best_p else best_p
         if r == m:
             break
         p = pos[r]
@@ -175,7 +188,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
         s = scale_minus * a
         for b in range(nb):
             lo = b * block
-            hi = min(lo + block, m)
+            hi = lo + block if lo + block < m else m
             if hi <= lo:
                 continue
             off = lazy_m[b]
@@ -184,7 +197,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
             if dirty_m[b]:
                 hlen_m[b] = _build_hull(G, cnt_m, one, lo, hi, hull_m)
                 ptr_m[b] = hlen_m[b] - 1
-                dirty_m[b] = False
+                dirty_m[b] = 0
             q = ptr_m[b]
             k = hull_m[lo + q]
             v = (cnt_m[k] + off) / n_norm - s * G[k]
@@ -196,7 +209,7 @@ def star2d_core(ax, ay, order, n_norm, scale_plus, scale_minus, floor):
                 q -= 1
                 v = v2
             ptr_m[b] = q
-            best_m = max(best_m, v)
+            best_m = v if v > best_m else best_m
     return best_p, best_m
 
 

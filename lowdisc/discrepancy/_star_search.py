@@ -64,7 +64,9 @@ def _volume(a):
 def _delta_minus(x, a):
     # Closed box [0, a] snapped to the bounding box of its points, a updated in place.
     n, d = x.shape
-    top = np.zeros(d)
+    top = np.empty(d)
+    for k in range(d):
+        top[k] = 0.0
     count = 0
     for i in range(n):
         inside = True
@@ -75,7 +77,7 @@ def _delta_minus(x, a):
         if inside:
             count += 1
             for k in range(d):
-                top[k] = max(top[k], x[i, k])
+                top[k] = x[i, k] if x[i, k] > top[k] else top[k]  # max(top[k], x[i, k])
     if count == 0:
         return -1.0
     for k in range(d):
@@ -118,7 +120,7 @@ def _set_box(grid, idx, a):
         a[k] = grid[k, idx[k]]
 
 
-@jit(inline="always")
+@jit
 def _evaluate(x, grid, idx, a, plus, order, outside):
     _set_box(grid, idx, a)
     if plus:
@@ -172,7 +174,9 @@ def search(x, grid, sizes, iterations, key, task):
     new = np.empty(d, np.int64)
     a = np.empty(d)
     outside = np.empty(n, np.int64)
-    order = np.arange(d)
+    order = np.empty(d, np.int64)
+    for k in range(d):
+        order[k] = k
     # Constants are passed as int64, not literals: one compile of _rand and _move.
     zero = np.int64(0)
     # A random order of coordinates for growing open boxes (fixed per task).
