@@ -144,8 +144,9 @@ def digit_count(base: int) -> tuple[int, float]:
 @jit
 def owen_digits_exact(digits, b, K, inv_bk, seed, extra):
     """Scrambled value of the fraction with digits ``digits[0..K-1]`` (most significant
-    first), in a base ``b <= 64``; ``extra`` keys the uniform tail below ``b**-K`` and
-    tells apart inputs that share the K digits."""
+    first), in a base ``b <= 64``; ``extra`` (uint64: one signature for indices and
+    points) keys the uniform tail below ``b**-K`` and tells apart inputs that share the
+    K digits."""
     prefix = np.uint64(0)
     marker = np.uint64(1)
     n_int = 0
@@ -231,7 +232,7 @@ def index_rows_exact(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
                 digits[k] = i - q * b
                 i = q
             out[r, cols[c]] = owen_digits_exact(digits, bases[c], ks[c], inv_bk[c], keys[c],
-                                                idx[r])
+                                                np.uint64(idx[r]))
 
 
 @jit
@@ -246,7 +247,7 @@ def index_rows_hashed(lo, hi, idx, cols, bases, ks, inv_bk, keys, out, digits):
                 digits[k] = i - q * b
                 i = q
             out[r, cols[c]] = owen_digits_hashed(digits, bases[c], ks[c], inv_bk[c], keys[c],
-                                                 idx[r])
+                                                 np.uint64(idx[r]))
 
 
 @jit
