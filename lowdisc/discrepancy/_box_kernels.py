@@ -42,7 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import jit
-from .._threads import run_chunks
+from .._threads import run_chunks, thread_count
 
 
 @jit(inline="always")
@@ -164,15 +164,17 @@ PARALLEL_POINTS = 200
 
 
 def _over_starts(kernel, xs, ys, start, chunk):
+    # A maximum is exact in any order, so on one thread one chunk saves the calls.
     n = xs.shape[0]
-    threads = 1 if n < PARALLEL_POINTS else None
-    return max(run_chunks(kernel, n, chunk, xs, ys, float(start), threads=threads))
+    threads = 1 if n < PARALLEL_POINTS else thread_count()
+    return max(run_chunks(kernel, n, chunk if threads > 1 else n, xs, ys, float(start),
+                          threads=threads))
 
 
 def extreme2d(xs, ys, floor):
     """Extreme discrepancy of points sorted by x (``xs`` ascending, ``ys`` alike)."""
-    # The run from point i costs ~(n - i)**2: hand the starts out one at a time.
-    return _over_starts(extreme_starts, xs, ys, _start(xs, floor, False), 1)
+    # The run from point i costs ~(n - i)**2: hand the starts out a few at a time.
+    return _over_starts(extreme_starts, xs, ys, _start(xs, floor, False), 4)
 
 
 def torus2d(xs, ys, floor):
