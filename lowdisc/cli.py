@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._validate import as_points
 from .files import atomic_path, atomic_write, check_output_path, exit_status, stop_on_signals
 
 __all__ = ["main", "METHODS", "SCRAMBLE_CHOICES", "RANDOMIZE_CHOICES"]
@@ -394,10 +395,15 @@ def _read_points(path: str) -> np.ndarray:
             raise UsageError(f"no such file: {path!r}")
         source = path
     if suffix == ".npy":
+        with open(source, "rb") as f:
+            if f.read(6) != b"\x93NUMPY":
+                raise UsageError(f"{path!r} is not a .npy file (it does not begin with "
+                                 f"NumPy's header); save points with numpy.save")
         try:
             return np.load(source, allow_pickle=False)
-        except ValueError as exc:
-            raise UsageError(f"{path!r} is not a numeric .npy file: {exc}") from None
+        except ValueError:
+            raise UsageError(f"{path!r} holds Python objects, not numbers; save the points "
+                             f"as a float array") from None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # "input contained no data": reported below
         try:
@@ -422,6 +428,11 @@ def _discrepancy(args) -> None:
         raise UsageError(f"--seed must be a non-negative integer; got {args.seed}")
     x = _read_points(args.file)
     shown = "standard input" if args.file == "-" else repr(args.file)
+    if x.ndim not in (2, 3):
+        raise UsageError(f"the points of {shown} must be an array of shape (n, d), or "
+                         f"(r, n, d) for r sets; got shape {x.shape}")
+    # checked here, so that the message names the file rather than a metric's argument
+    x = as_points(x, f"the points of {shown}", ndim=x.ndim)
     values, skipped = {}, {}
     for name in metrics:
         f = getattr(discrepancy, name)
@@ -432,8 +443,8 @@ def _discrepancy(args) -> None:
             skipped[name] = str(exc)
             continue
         values[name] = [float(a) for a in np.atleast_1d(v)] if np.ndim(v) else float(v)
-    if not values:  # nothing applies: the points' own fault, named by their file
-        raise UsageError(f"{shown}: " + "; ".join(
+    if not values:
+        raise UsageError(f"no metric asked for applies to {shown}: " + "; ".join(
             why if len(skipped) == 1 else f"{name}: {why}" for name, why in skipped.items()))
     for name, why in skipped.items():
         print(f"lowdisc discrepancy: {name} does not apply to {shown}: {why}",

@@ -148,15 +148,16 @@ USAGE_ERRORS = [
     (["points", "random", "-n", 2**50, "-d", 1000, "--out", "x.npy"], "GiB"),
     (["points", "halton", "-n", 2**62, "-d", 1, "--out", "x.npy"], "GiB but only"),
     (["points", "halton", "-n", 5, "-d", 2, "--start", 2**63, "--out", "x.npy"], "2\\*\\*63"),
-    (["discrepancy", "pts3.npy", "--metric", "torus"], r"^lowdisc discrepancy: error: "
-     r"'pts3.npy': .*2"),
+    (["discrepancy", "pts3.npy", "--metric", "torus"], r"^lowdisc discrepancy: error: no "
+     r"metric asked for applies to 'pts3.npy': torus .* d = 2"),
+    (["discrepancy", "text.npy"], r"'text.npy' is not a .npy file"),
     (["discrepancy", "missing.npy", "--metric", "l2_star"], "no such file"),
     (["discrepancy", "x.txt", "--metric", "l2_star"], "must end in .npy or .csv"),
     (["discrepancy", "pts.npy", "--metric", "nope"], "'nope' is not a valid metric"),
     (["discrepancy", "bad.csv", "--metric", "l2_star"], "not a CSV file of numbers"),
     (["discrepancy", "empty.csv", "--metric", "l2_star"], "holds no points"),
     (["discrepancy", "outside.csv", "--metric", "l2_star"], r"must lie in \[0, 1\]"),
-    (["discrepancy", "object.npy", "--metric", "l2_star"], "not a numeric .npy file"),
+    (["discrepancy", "object.npy", "--metric", "l2_star"], "holds Python objects, not numbers"),
     (["discrepancy", "flat.npy", "--metric", "l2_star"], "shape"),
     (["discrepancy", "pts.npy", "--metric", "star_lower_bound", "--seed", -1],
      "--seed must be a non-negative"),
@@ -175,6 +176,7 @@ def files(tmp_path, monkeypatch):
     np.save("object.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
     np.save("flat.npy", np.array([0.1, 0.2]))
     np.save("pts3.npy", lowdisc.halton(16, 3))
+    Path("text.npy").write_text("0.5,0.5\n")
     return tmp_path
 
 
