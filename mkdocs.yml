@@ -80,6 +80,7 @@ nav:
   - Gallery: gallery.md
   - The paper's experiments: reproduction/index.md
   - Command line: cli.md
+  - Scene files: scenes.md
   - Testing your samplers: testing.md
   - API reference:
       - api/index.md

@@ -1,6 +1,7 @@
 """Scenes: a JSON file format and a Python builder that writes the same format.
 
-A scene file is one JSON object::
+The user guide's "Scene files" page has a complete example to copy (a room, a mesh from
+an OBJ file, spheres, an area light, every material). A scene file is one JSON object::
 
     {
       "format": "bdpt-scene", "version": 1, "name": "glass_sphere",

@@ -11,7 +11,8 @@ renders Markdown. This rewrites every docstring of the loaded package before it 
   pymdownx.arithmatex and turned into MathML by ``docs/hooks.py``);
 - ``.. [1] text`` becomes a numbered reference line and ``[1]_`` a citation ``[1]``;
 - simple tables (``=====  =====`` borders) become Markdown tables, RST definition lists
-  become Markdown definition lists, and a paragraph ending in ``::`` ends in ``:``;
+  become Markdown definition lists, and a paragraph ending in ``::`` ends in ``:``,
+  its literal block a fenced code block, left as written;
 - ``#:`` comments above a module attribute become its docstring, as in Sphinx;
 - a docstring filled in at import time (``f.__doc__ = f.__doc__.format(...)``) is taken
   from the imported object, since the source holds only its template.
@@ -32,6 +33,7 @@ _MATH = re.compile(r":math:`([^`]+)`")
 _CITATION = re.compile(r"\[(\d+)\]_")
 _BORDER = re.compile(r"^\s*=+(\s+=+)+\s*$")
 _FREE_SECTIONS = ("Notes", "Warnings")
+_LITERAL = re.compile(r"^[ ]*\x00literal (\d+)\x00$", re.M)
 
 
 _PROTECTED = re.compile(
@@ -175,7 +177,7 @@ class RstToMarkdown(griffe.Extension):
     # --- the conversion ----------------------------------------------------------------
 
     def convert(self, text: str, context) -> str:
-        lines = text.splitlines()
+        lines, literals = self._literal_blocks(text.splitlines())
         lines = self._display_math(lines)
         lines = self._tables(lines)
         lines = self._references(lines)
@@ -186,7 +188,39 @@ class RstToMarkdown(griffe.Extension):
         out = _CITATION.sub(r"[\1]", out)
         out = re.sub(r"(\S)::$", r"\1:", out, flags=re.M)
         out = re.sub(r"^::$", "", out, flags=re.M)
-        return _escape_powers(out)
+        out = _escape_powers(out)
+        return _LITERAL.sub(lambda m: literals[int(m.group(1))], out)
+
+    def _literal_blocks(self, lines: list[str]) -> tuple[list[str], list[str]]:
+        """RST literal blocks (a paragraph ending in ``::``, then an indented block) ->
+        fenced code blocks, taken out of the text (a placeholder line stands for each) so
+        that no later rewrite (definition lists, math, references) touches their lines."""
+        out, blocks, i = [], [], 0
+        while i < len(lines):
+            line = lines[i]
+            out.append(line)
+            i += 1
+            if not line.rstrip().endswith("::") or line.lstrip().startswith(".."):
+                continue
+            base = self._indent(line)
+            j = i
+            while j < len(lines) and not lines[j].strip():
+                j += 1
+            if j == len(lines) or self._indent(lines[j]) <= base:
+                continue
+            k = j
+            while k < len(lines) and (not lines[k].strip() or self._indent(lines[k]) > base):
+                k += 1
+            body = lines[j:k]
+            while not body[-1].strip():
+                body.pop()
+            cut = min(self._indent(b) for b in body if b.strip())
+            pad = " " * base
+            blocks.append("\n".join([f"{pad}```text", *(pad + b[cut:] if b.strip() else ""
+                                                        for b in body), f"{pad}```"]))
+            out += ["", f"{pad}\x00literal {len(blocks) - 1}\x00", ""]
+            i = k
+        return out, blocks
 
     @staticmethod
     def _indent(line: str) -> int:

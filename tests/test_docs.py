@@ -260,3 +260,33 @@ def test_parameter_sections_are_left_to_griffe(converter):
     ext, pkg = converter
     text = "Parameters\n----------\nn : int\n    Number of points.\n"
     assert ext.convert(text, pkg) == text.rstrip("\n")
+
+
+def test_literal_blocks_are_fenced_and_left_as_written(converter):
+    ext, pkg = converter
+    text = "\n".join(["A file is one object::", "", "    {", '      "a": [1, 2],',
+                      '      "b": ":math:`x` n**2"', "    }", "", "term", "    definition"])
+    out = ext.convert(text, pkg["halton"])
+    assert out.split("\n\n")[:2] == [
+        "A file is one object:",
+        '```text\n{\n  "a": [1, 2],\n  "b": ":math:`x` n**2"\n}\n```']
+    assert out.endswith("term\n:   definition")  # the text after the block is still rewritten
+
+
+def test_the_scene_files_page_example_renders(tmp_path):
+    """The page's example, copied as a user would: its JSON and OBJ blocks saved side by
+    side, loaded and rendered (every shape and material kind in one scene)."""
+    import numpy as np
+
+    import bdpt
+
+    page = (DOCS / "scenes.md").read_text()
+    blocks = re.findall(r"```(\w+)\n(.*?)```", page, flags=re.S)
+    (tmp_path / "room.json").write_text(next(b for lang, b in blocks if lang == "json"))
+    (tmp_path / "box.obj").write_text(next(b for lang, b in blocks if b.startswith("v ")))
+    scene = bdpt.load_scene(tmp_path / "room.json")
+    kinds = {s["type"] for s in scene.shapes}
+    assert kinds == {"triangles", "mesh", "sphere"}
+    assert {m["type"] for m in scene.materials.values()} == {"diffuse", "mirror", "dielectric"}
+    r = bdpt.render(scene, spp=2, width=8, height=8, seed=1)
+    assert np.isfinite(r.image).all() and r.image.mean() > 0
