@@ -153,8 +153,12 @@ def _read_mesh(path: Path, source, field):
         mesh = trimesh.load(str(path), force="mesh", process=False)
         vertices = np.asarray(mesh.vertices, dtype=np.float64)
         faces = np.asarray(mesh.faces, dtype=np.int64)
+    except OSError as exc:
+        _fail(source, field, f"cannot read mesh file '{path}': {exc.strerror or exc}")
     except Exception as exc:  # trimesh raises many types for malformed files
-        _fail(source, field, f"cannot read mesh file '{path}': {type(exc).__name__}: {exc}")
+        kind = path.suffix.lstrip(".").upper() or "mesh"
+        _fail(source, field, f"mesh file '{path}' is not a valid {kind} file: trimesh could "
+                             f"not parse it ({type(exc).__name__}: {exc})")
     if faces.ndim != 2 or faces.shape[0] == 0 or faces.shape[1] != 3:
         _fail(source, field, f"mesh file '{path}' holds no triangles (is it a mesh file?)")
     if faces.min() < 0 or faces.max() >= len(vertices):  # trimesh's PLY reader passes them

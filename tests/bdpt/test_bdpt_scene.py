@@ -250,3 +250,12 @@ def test_bad_argument_types():
         bdpt.render(42)
     with pytest.raises(ValueError, match="neither a scene file nor a built-in scene"):
         bdpt.render("no_such_scene")
+
+
+@pytest.mark.parametrize("content", [b"ply\n", b"ply\nformat ascii 1.0\nelement vertex 3\n",
+                                     bytes(range(256))])
+def test_a_malformed_mesh_file_is_named_and_said_to_be_invalid(tmp_path, content):
+    (tmp_path / "m.ply").write_bytes(content)
+    scene = Scene("m").add_material("white", "diffuse")
+    with pytest.raises(SceneError, match=r"m\.ply' is not a valid PLY file"):
+        scene.add_mesh(tmp_path / "m.ply", "white")
