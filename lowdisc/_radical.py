@@ -32,6 +32,22 @@ Digit permutations are an argument ``digits`` whose type selects the permutation
 or Faure's recursion for bases whose tables would be too large to keep), or a keyed
 pseudo-random permutation per digit position (Kensler's hash, no memory). Every kernel
 is compiled once per permutation it is called with, and holds that one's code alone.
+
+Kernels are serial and fill ``[lo, hi)`` (rows, points, or the columns of
+:func:`block_tables`); :func:`lowdisc._threads.run_chunks` threads them. Every value
+depends on its index alone, so chunking changes no bit.
+
+Start-up cost (numbers: CPU seconds of a cold compile on the shared 2-core machine,
+``halton(1024, 8, scramble="faure")``). The former single ``parallel=True`` rows kernel
+with every permutation mode and large inlined helpers cost about 28 s (rows kernel 18-24
+s, block tables 9-12 s, ``_carry`` twice for two signatures). Serial kernels with
+ordinary calls bring it to about 4-5 s; what is left is mostly LLVM time of
+:func:`table_rows` (about 1.5 s, with its callees linked in and optimised again) and
+about 0.2-0.7 s for each separately compiled helper (``tail``, ``_carry``,
+``_init_state``, ``_put_rows``, :func:`block_tables`). Hence: helpers of a few lines are
+inlined, the rest are called; :func:`direct_rows` is a kernel of its own, compiled only
+when some column has no block table; and every call passes int64 variables, never a
+literal, so that each helper keeps one signature.
 """
 
 from __future__ import annotations
@@ -119,7 +135,7 @@ def radical_inverse_points(lo, hi, idx, b, K, inv_bk, digits, out):
         out[p] = min((n_int + t) * inv_bk, ONE_MINUS_EPS)
 
 
-@jit
+@jit(inline="always")
 def _digit_row(digits, j, b, k, w, row, o, scratch):
     """``row[o + a] = sigma_k(a) * w`` for every digit ``a`` (the position's key is
     derived once for the whole row)."""
@@ -264,7 +280,7 @@ def direct_rows(r0, r1, start, nb, bases, ks, inv_bk, digits, out, col0):
         w0[j] = w
         d0[j] = dig[j, 0]
         p0[j] = pd[j, 0]
-        key0[j] = position_key(digits, j, 0)
+        key0[j] = position_key(digits, j, np.int64(0))
     for r in range(r0, r1):
         for j in range(nb, d):
             out[r, col0 + j] = min((num[j] + tails[j]) * inv_bk[j], ONE_MINUS_EPS)

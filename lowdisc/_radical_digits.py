@@ -113,6 +113,14 @@ def hashed_digit(a, b, pk):
     return permute(a, b, pk)
 
 
+@jit
+def hashed_key(key, dim, k):
+    """``hash3(key, dim, k)``, called rather than inlined: the hashed kernels derive a
+    position's key in several places, and each inlined copy of the hash is compiled
+    again."""
+    return hash3(key, dim, k)
+
+
 def position_key(digits, j, k):
     """The key of digit position ``k`` of column ``j`` (uint64; 0 unless hashed): derived
     once, then handed to :func:`permute_digit` for every digit at that position."""
@@ -133,7 +141,7 @@ def moves_zero(digits, j):
 @overload(position_key, inline="always", jit_options=_OVERLOAD_JIT)
 def _position_key(digits, j, k):
     if _is(digits, HashedDigits):
-        return lambda digits, j, k: hash3(digits.key, digits.dims[j], k)
+        return lambda digits, j, k: hashed_key(digits.key, digits.dims[j], k)
     return lambda digits, j, k: np.uint64(0)
 
 

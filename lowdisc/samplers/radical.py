@@ -21,10 +21,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from .. import _radical
 from .._hash import hash2, hash3, to_unit
 from .._jit import jit
-from .._radical_digits import FaureDigits, faure_at
+from .._radical_digits import faure_at
 from .._threads import run_chunks
 from ..halton import _plan
 from ..owen import reverse64, word_to_unit
@@ -49,13 +48,6 @@ def _tables(d: int):
     for a in (pows, inv_b):
         a.setflags(write=False)
     return bases, ks, inv, inv_b, digits.table, digits.offs, pows
-
-
-@jit
-def _faure_tail(q, b, K, table, offs, j, scratch):
-    """The tail of an index beyond b^K (:func:`lowdisc._radical.tail`), called with arrays
-    rather than a tuple (see below)."""
-    return _radical.tail(q, b, K, FaureDigits(table, offs), j, scratch)
 
 
 @jit
@@ -106,10 +98,20 @@ def _faure_column(idx, j, bases, ks, inv_bk, inv_b, table, offs, pows, scratch, 
         if q == 0:
             out[r0 + p, col] = min(np.float64(num * pows[j, K - nd]) * ibk, _ONE_MINUS_EPS)
             continue
-        # Index beyond b^K: the zero digits up to position K, then the high part's tail.
+        # Index beyond b^K: the zero digits up to position K (Faure's permutations fix
+        # 0), then the high part's tail, summed as lowdisc._radical.tail sums it (written
+        # out here: that kernel's general form would cost its compile for a rare case).
         for _ in range(nd, K):
-            num = num * b + (table[off] if off >= 0 else faure_at(b, np.int64(0), scratch))
-        tl = _faure_tail(q, b, K, table, offs, j, scratch)
+            num = num * b
+        m = 0
+        while q > 0:
+            a = q % b
+            q //= b
+            scratch[64 + m] = table[off + a] if off >= 0 else faure_at(b, a, scratch)
+            m += 1
+        tl = 0.0
+        for mm in range(m - 1, -1, -1):
+            tl = (tl + scratch[64 + mm]) / b
         out[r0 + p, col] = min((num + tl) * ibk, _ONE_MINUS_EPS)
 
 
