@@ -48,8 +48,8 @@ def _render(args, got) -> int:
     outputs = [args.out] + ([args.stderr] if args.stderr else [])
     for path in outputs:
         if not any(path.lower().endswith(ext) for ext in FORMATS):
-            print(f"error: cannot tell the image format of {path!r}; use one of "
-                  f"{', '.join(FORMATS)}", file=sys.stderr)
+            print(f"bdpt render: error: cannot tell the image format of {path!r}; use one "
+                  f"of {', '.join(FORMATS)}", file=sys.stderr)
             return 2
     try:
         _exposure(args.exposure)
@@ -59,10 +59,10 @@ def _render(args, got) -> int:
         if args.stderr:
             check_output_path(args.stderr, name="--stderr")
     except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"bdpt render: error: {exc}", file=sys.stderr)
         return 2
     if args.sampler not in lowdisc.samplers.NAMES:
-        print(f"error: {args.sampler!r} is not a sampler; choose one of "
+        print(f"bdpt render: error: {args.sampler!r} is not a sampler; choose one of "
               f"{', '.join(lowdisc.samplers.NAMES)}", file=sys.stderr)
         return 2
     try:
@@ -72,10 +72,11 @@ def _render(args, got) -> int:
                         progress=not args.quiet, threads=args.threads,
                         **dict(args.param))
     except (ValueError, TypeError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"bdpt render: error: {exc}", file=sys.stderr)
         return 2
     if result.spp_done == 0:
-        print("interrupted before the first complete pass; nothing written", file=sys.stderr)
+        print("bdpt render: interrupted before the first complete pass; nothing written",
+              file=sys.stderr)
         return exit_status(got.last)
     written = [args.out]
     try:
@@ -85,7 +86,7 @@ def _render(args, got) -> int:
                 result.save_stderr(args.stderr, exposure=args.exposure)
                 written.append(args.stderr)
     except OSError as exc:
-        print(f"error: cannot write the image: {exc}", file=sys.stderr)
+        print(f"bdpt render: error: cannot write the image: {exc}", file=sys.stderr)
         return 2
     if args.stderr and result.stderr is None:
         print(f"note: no standard-error image: sampler {result.sampler!r} gave "
@@ -96,8 +97,8 @@ def _render(args, got) -> int:
               f"{result.invalid} invalid contributions dropped; wrote {', '.join(written)}",
               file=sys.stderr)
     if result.interrupted:
-        print(f"interrupted: the image holds {result.spp_done} of {result.spp} samples per "
-              f"pixel", file=sys.stderr)
+        print(f"bdpt render: interrupted: the image holds {result.spp_done} of {result.spp} "
+              f"samples per pixel", file=sys.stderr)
         return exit_status(got.last)
     return 0
 
@@ -191,20 +192,21 @@ def main(argv=None) -> int:
     from lowdisc.files import exit_status, stop_on_signals
 
     argv = sys.argv[1:] if argv is None else list(argv)
+    first = next((a for a in argv if not a.startswith("-")), None)
     with stop_on_signals() as got:
         try:
-            first = next((a for a in argv if not a.startswith("-")), None)
             if first == "reproduce":
                 try:
                     import bdpt.experiments  # noqa: F401
                 except ImportError as exc:
-                    print(f"error: {exc}", file=sys.stderr)
+                    print(f"bdpt reproduce: error: {exc}", file=sys.stderr)
                     return 2
             experiments = first not in ("render", "scenes", "samplers")
             args = build_parser(experiments=experiments).parse_args(argv)
             return args.func(args, got)
         except KeyboardInterrupt as exc:
-            print("bdpt: interrupted before there was anything to keep; nothing written",
+            prog = "bdpt" if first is None else f"bdpt {first}"
+            print(f"{prog}: interrupted before there was anything to keep; nothing written",
                   file=sys.stderr)
             return exit_status(exc)
 

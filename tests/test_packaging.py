@@ -61,5 +61,5 @@ def test_reproduce_without_the_experiments_extra_says_what_to_install():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
-        "error: bdpt.experiments needs Dask (distributed missing); install it with: "
-        "pip install 'lowdisc[experiments]'"]
+        "bdpt reproduce: error: bdpt.experiments needs Dask (distributed missing); install it "
+        "with: pip install 'lowdisc[experiments]'"]

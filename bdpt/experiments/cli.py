@@ -119,15 +119,15 @@ def run(args, got=None) -> int:
                          samplers=args.samplers, cache=args.cache, masters_only=args.masters_only,
                          progress=args.progress)
     except (ValueError, SchedulerUnreachableError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"bdpt reproduce: error: {exc}", file=sys.stderr)
         return 2
     except TaskFailedError as exc:
-        print(f"error: {exc}\nthe other results are stored; rerun to retry the failed ones",
-              file=sys.stderr)
+        print(f"bdpt reproduce: error: {exc}\nthe other results are stored; rerun to retry "
+              "the failed ones", file=sys.stderr)
         return 1
     except KeyboardInterrupt as exc:
-        print(f"\ninterrupted: every finished image is stored in {args.out}; the same "
-              "command resumes from them and computes only the rest", file=sys.stderr)
+        print(f"\nbdpt reproduce: interrupted: every finished image is stored in {args.out}; "
+              "the same command resumes from them and computes only the rest", file=sys.stderr)
         return exit_status(exc)
     if done.report is not None:
         print(f"The report is at {done.report}")
@@ -148,5 +148,5 @@ def main(argv=None) -> int:
         try:
             return run(parser().parse_args(argv))
         except KeyboardInterrupt as exc:  # while starting: nothing to keep yet
-            print("interrupted before any task started", file=sys.stderr)
+            print("bdpt reproduce: interrupted before any task started", file=sys.stderr)
             return exit_status(exc)
