@@ -336,7 +336,9 @@ class Geometry:
         out_p = np.empty(o.shape[0], np.int64)
         pos = np.empty_like(o)
         nrm = np.empty_like(o)
-        _finish_hits(self.arrays, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm)
+        G = self.arrays
+        _finish_hits(G.sph_c, G.sph_r, G.sph_sign, G.tri_p0, G.tri_e1, G.tri_e2, G.tri_n,
+                     G.n_tri, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm)
         return {"t": out_t, "prim": out_p, "position": pos, "normal": nrm}
 
     def occluded(self, points_a, points_b):
@@ -478,10 +480,10 @@ def offset_origin(eps, p, n, w):
 
 
 @jit
-def _finish_hits(G, o, d, tfar, prim, u, v, out_t, out_p, pos, nrm):
-    sph_c, sph_r, sph_sign = G.sph_c, G.sph_r, G.sph_sign
-    p0, e1, e2, tn = G.tri_p0, G.tri_e1, G.tri_e2, G.tri_n
-    n_tri = G.n_tri
+def _finish_hits(sph_c, sph_r, sph_sign, p0, e1, e2, tn, n_tri, o, d, tfar, prim, u, v, out_t,
+                 out_p, pos, nrm):
+    # the scene's arrays it reads, not all of them: the entry point Python calls unboxes
+    # every array it is given (each render's camera check calls this)
     for i in range(o.shape[0]):
         oi = (o[i, 0], o[i, 1], o[i, 2])
         di = (d[i, 0], d[i, 1], d[i, 2])
