@@ -60,7 +60,7 @@ from ._ratio import int_ratio
 
 ONE_MINUS_EPS = 1.0 - 2.0**-53
 _MAX_DIGITS = 64
-CHUNK = 2048  # rows (or points) per chunk of run_chunks, at least
+CHUNK = 2048  # rows per call of the row kernels, at least
 # A tile is computed column by column (contiguous table runs), then written row by row
 # (contiguous output rows). It has up to _GROUP columns and 64..512 rows, about 32k
 # entries; its rows are padded to an odd number of cache lines so that reading down a

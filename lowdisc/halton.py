@@ -44,8 +44,12 @@ _FAURE_TABLE_BUDGET = 1 << 24
 # Block tables of the lowest digits (see lowdisc._radical): entries per table, and in all.
 _BLOCK_TARGET = 8192
 _BLOCK_BUDGET = 1 << 23
-# Dimensions per chunk of the block-table build (a table is up to 8192 additions).
-_TABLE_DIMS = 8
+# Dimensions per chunk of the block-table build (a table is up to 8192 additions): enough
+# that a kernel call's fixed cost (some 10-30 us from Python) stays below a few percent.
+_TABLE_DIMS = 64
+# Coordinates per chunk of the row kernels (at least _radical.CHUNK rows): each call from
+# Python costs some 30 us (dispatch and the chunk's digit set-up, O(d K) divisions).
+_CHUNK_COORDS = 1 << 18
 
 
 @lru_cache(maxsize=16)
@@ -145,9 +149,7 @@ def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
     ls, toffs, size = _block_digits(bases, n)
     nl = np.empty(max(size, 1))
     run_chunks(_radical.block_tables, d_ri, _TABLE_DIMS, bases, ks, ls, toffs, digits, nl)
-    # Rows per chunk: enough that a chunk's digit set-up (O(d K) divisions) is negligible,
-    # few enough that every thread gets work.
-    rows = max(_radical.CHUNK, 65536 // d_ri)
+    rows = max(_radical.CHUNK, _CHUNK_COORDS // d_ri)
     nb = int(np.argmin(ls)) if ls[-1] == 0 else d_ri  # the columns with tables, a prefix
     if nb:
         run_chunks(_radical.table_rows, n, rows, start, nb, bases, ks, inv, digits, ls, toffs,

@@ -14,6 +14,7 @@ from ._validate import as_int, check_output_size
 __all__ = ["faure_permutation", "radical_inverse"]
 
 _MAX_BASE = 2**31 - 1
+_POINTS = 8192  # points per kernel call (each costs some 10 us from Python)
 
 
 @lru_cache(maxsize=4096)
@@ -146,6 +147,6 @@ def radical_inverse(i, base: int = 2, perm=None) -> np.ndarray:
     if not flat.flags.writeable:
         flat = flat.copy()  # one signature: the kernel takes writable index arrays
     out = np.empty(flat.size)
-    run_chunks(_radical.radical_inverse_points, flat.size, _radical.CHUNK, flat, base, k, inv_bk,
-               digits, out)
+    run_chunks(_radical.radical_inverse_points, flat.size, _POINTS, flat, base, k, inv_bk, digits,
+               out)
     return out.reshape(idx.shape)

@@ -33,7 +33,7 @@ from ._base import Sampler
 __all__ = ["HaltonSampler", "ShiftedHammersleySampler"]
 
 _ONE_MINUS_EPS = 1.0 - 2.0**-53
-_ROWS = 1024  # samples per chunk of run_chunks
+_ROWS = 4096  # samples per kernel call (each costs some 15 us from Python)
 
 
 @lru_cache(maxsize=8)
