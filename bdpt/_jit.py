@@ -20,11 +20,15 @@ module into the caller's and optimises and compiles the whole again, so code is
 optimised once per level of calls above it:
 
 - **Numba's own work, not LLVM's, is most of it** (about 60 %: typing, lowering, building
-  the IR text in Python), and it grows faster than the size of a function: inlining
-  :mod:`bdpt.connect`'s helpers into :func:`~bdpt.connect.connect` with
-  ``inline="always"`` raised the render's compile from 24 to 28-29 s of CPU, and
-  inlining the subpaths and connections into the chunk kernel as well, to 29 s (the
-  chunk kernel alone then took 21 s). Large kernels stay functions of their own.
+  the IR text in Python). Compile time against the lines of LLVM IR a kernel's module
+  holds (wall times on a busy machine, LLVM's share in brackets): ``_vec.scale`` 181
+  lines 0.37 s (0.07), ``cos_sin_2pi`` 234 lines 0.34 s (0.07), ``connect._join`` 827
+  lines 1.20 s (0.16), ``connect._vertex_rows`` 1,660 lines 4.4 s (0.9). And it grows
+  faster than the size of a function: with :mod:`bdpt.connect`'s helpers inlined into
+  the connections (``inline="always"``) the render's compile took 28-29 s of CPU against
+  24 s with them apart, and with the subpaths and connections inlined into the chunk
+  kernel as well 29 s, 21 s of it the chunk kernel's (runs one after the other, not side
+  by side). Large kernels stay functions of their own.
 - **Every kernel Python may call gets a CPython wrapper** that unboxes its arguments, and
   for a namedtuple of arrays that is most of its code: :func:`~bdpt.subpaths.extend`'s
   LLVM module was 3,371 lines with it and 1,583 without, ``connect._vertex_rows``' 1,660
@@ -45,9 +49,15 @@ optimised once per level of calls above it:
   (:func:`~bdpt.subpaths.step`, ``connect._mis_sums``) is inlined too: compiled apart,
   its module would be a copy of its callees', optimised and compiled once more.
 
-Together these took the first render from about 34 to about 20 s of CPU on the same
-machine (imports and the sampler's compile included; see the commit messages for the
-measurements).
+Together these cut the first render's CPU time (imports and the sampler's compile
+included) to 0.63-0.68 of what it was: run side by side with the code before them on a
+loaded machine, glass_sphere 49.6 -> 31.0 s and office 62.9 -> 42.6 s (before them it
+took 34 s on a quieter one). Of what is left, in Numba's compile events: the connections
+(``_connect`` and its helpers) about 44 %, :func:`~bdpt.subpaths.extend` 14 %, the chunk
+kernel's own optimisation of everything linked into it 13-15 %, ``_start`` 6-8 %. Tried
+and not kept: ``_start`` inlined into the chunk kernel (what it saved, the chunk kernel
+then spent); the helpers' index arithmetic precomputed as module constants (typing one
+binary operation of two literals is slow, but ``_join`` compiled only 5-15 % faster).
 """
 
 from __future__ import annotations
