@@ -210,7 +210,7 @@ def intersect(scene, o32, d32, tfar32, prim, bu, bv, n, rh):
     """Closest triangle hits of rays ``0 .. n - 1``, as embreex's ``run(..., output=1)``
     gives them: ``tfar32`` (read as the rays' length, written with the hit distance in
     place), ``prim`` (-1 for a miss) and the barycentrics ``bu``, ``bv``. ``scene`` is a
-    :attr:`TriangleScene.handle` (0: no triangles, every ray misses); ``rh`` a
+    ``handle`` of a :class:`TriangleScene` (0: no triangles, every ray misses); ``rh`` a
     :func:`ray_buffer`."""
     if scene == 0:
         for i in range(n):

@@ -161,6 +161,20 @@ def test_too_many_points_names_the_alternative(f, limit, alternative):
 
 
 @pytest.mark.parametrize("f", [extreme, torus])
+def test_other_dimension_hint_names_what_works_there(f):
+    # The hint for d != 2 must not send the user to another 2-D-only metric; every
+    # function it names must accept the same points.
+    import re
+    x = lowdisc.halton(16, 3)
+    with pytest.raises(ValueError) as info:
+        f(x)
+    named = set(re.findall(r"([a-z_0-9]+)\(x\)", str(info.value)))
+    assert named and not named & {"extreme", "torus"}
+    for name in named:
+        assert 0 < float(getattr(lowdisc.discrepancy, name)(x)) < 1
+
+
+@pytest.mark.parametrize("f", [extreme, torus])
 @pytest.mark.parametrize("bad,err,match", [
     (np.full((4, 3), 0.5), ValueError, "d = 2 exactly; got d = 3"),
     (np.full((4, 1), 0.5), ValueError, "d = 2 exactly; got d = 1"),

@@ -17,15 +17,17 @@ MAX_EXTREME_POINTS = 4096
 MAX_TORUS_POINTS = 2048
 
 
-def _prepare(x, what: str, limit: int, instead: str):
+def _prepare(x, what: str, limit: int, other_d: str, more_n: str):
+    """The points as a batch, refused with a hint that applies: ``other_d`` names what
+    works in any dimension, ``more_n`` what works for more points in two."""
     sample, batched = as_sample(x)
     n, d = sample.shape[1:]
     if d != 2:
-        raise ValueError(f"{what} is implemented for d = 2 exactly; got d = {d}. {instead}")
+        raise ValueError(f"{what} is implemented for d = 2 exactly; got d = {d}. {other_d}")
     if n > limit:
         raise ValueError(
             f"{what} is exact and O(n**3); it accepts at most {limit} points, got n = {n}. "
-            f"{instead}"
+            f"{more_n}"
         )
     return sample, batched
 
@@ -75,6 +77,8 @@ def extreme(x):
     """
     sample, batched = _prepare(
         x, "extreme", MAX_EXTREME_POINTS,
+        "In other dimensions, star(x) (exact for d <= 3) and star_lower_bound(x) (any d) "
+        "are lower bounds to it.",
         "star(x) is exact in O(n**1.5) and bounds it: star(x) <= extreme(x) <= 4 star(x).")
     values = []
     for p in sample:
@@ -131,8 +135,10 @@ def torus(x):
     """
     sample, batched = _prepare(
         x, "torus", MAX_TORUS_POINTS,
+        "wraparound_l2(x) is its shift-invariant L2 counterpart in any dimension, "
+        "in O(n**2 d).",
         "wraparound_l2(x) is its shift-invariant L2 counterpart in O(n**2 d); "
-        "extreme(x) <= torus(x) is a lower bound.")
+        f"extreme(x) <= torus(x) is a lower bound for up to {MAX_EXTREME_POINTS} points.")
     values = []
     for p in sample:
         xs, ys = _sorted(p)
