@@ -15,16 +15,22 @@ replications still open are held in memory.
 
 Files: ``.exr`` (linear float32 RGB through the OpenEXR package; the standard error, when
 known, as a second layer ``stderr.R/G/B``), ``.npy`` (the float64 array) and ``.png``
-(tone-mapped: exposure, clipping, then the sRGB transfer curve, 8 bits).
+(tone-mapped: exposure, clipping, then the sRGB transfer curve, 8 bits). Every format is
+written through :func:`lowdisc.files.atomic_path`: to a temporary file beside the target,
+renamed over it once complete, so a failed write leaves an earlier file as it was.
 """
 
 from __future__ import annotations
 
+import errno
+import io
 import numbers
 import os
 from pathlib import Path
 
 import numpy as np
+
+from lowdisc.files import atomic_path, atomic_write
 
 from ._jit import jit
 
@@ -200,6 +206,19 @@ def save_image(path, image, *, stderr=None, exposure: float = 0.0, metadata=None
         Stops of exposure for the PNG tone mapping.
     metadata : dict, optional
         String or integer attributes for the EXR header (e.g. the sample count).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Raises
+    ------
+    lowdisc.files.OutputError
+        When the file cannot be written (a full disk, the file-size limit, a read-only
+        or missing folder that cannot be made): the message names ``path`` and says what
+        failed. An earlier file at ``path`` is left as it was, and no temporary file
+        remains.
     """
     path = _path(path)
     ext = _check_ext(path)
@@ -209,28 +228,61 @@ def save_image(path, image, *, stderr=None, exposure: float = 0.0, metadata=None
         raise ValueError(f"stderr must have the image's shape {img.shape}; got {se.shape}")
     exposure = _exposure(exposure)
     header_extra = _metadata(metadata)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    # through a temporary file renamed over the target: a failed write (a full disk, a
+    # file-size limit, Ctrl-C) leaves an earlier image as it was
     if ext == ".npy":
-        np.save(path, img)
+        _write_npy(path, img)
     elif ext == ".png":
-        import matplotlib.image
-
-        matplotlib.image.imsave(path, to_srgb8(img, exposure))
+        _write_png(path, to_srgb8(img, exposure))
     else:
-        import OpenEXR
+        _write_exr(path, img, se, header_extra)
+    return path
 
-        channels = {"RGB": np.ascontiguousarray(img, dtype=np.float32)}
-        if se is not None:
-            for c, name in enumerate("RGB"):
-                channels[f"stderr.{name}"] = np.ascontiguousarray(se[..., c], np.float32)
-        header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
-                  **header_extra}
+
+def _write_npy(path: Path, img: np.ndarray) -> None:
+    # numpy writes a real file with tofile, whose error for a short write carries no
+    # errno; from memory the file's own write says what failed
+    buf = io.BytesIO()
+    np.save(buf, img)
+    with atomic_write(path) as f:
+        f.write(buf.getbuffer())
+
+
+def _write_png(path: Path, srgb8: np.ndarray) -> None:
+    import matplotlib.image
+
+    with atomic_path(path) as tmp:
+        # the format given, not taken from the name: "x.PNG" is a PNG too
+        matplotlib.image.imsave(tmp, srgb8, format="png")
+
+
+def _write_exr(path: Path, img: np.ndarray, se: np.ndarray | None, header_extra: dict) -> None:
+    import OpenEXR
+
+    channels = {"RGB": np.ascontiguousarray(img, dtype=np.float32)}
+    if se is not None:
+        for c, name in enumerate("RGB"):
+            channels[f"stderr.{name}"] = np.ascontiguousarray(se[..., c], np.float32)
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage,
+              **header_extra}
+    with atomic_path(path) as tmp:
         try:
             with OpenEXR.File(header, channels) as f:
-                f.write(str(path))
+                f.write(tmp)
         except RuntimeError as exc:  # OpenEXR reports a failed write as a RuntimeError
-            raise OSError(f"cannot write '{path}': {exc}") from None
-    return path
+            raise _exr_error(exc, tmp) from None
+
+
+def _exr_error(exc: RuntimeError, tmp: str) -> OSError:
+    """OpenEXR's error for a failed write as an OSError, with the errno its message ends
+    with ("... File too large.") when it names one, so the reason reads as lowdisc.files
+    words it; otherwise its own message, without the temporary file's name."""
+    text = str(exc)
+    named = [code for code in errno.errorcode if os.strerror(code) in text]
+    if named:  # the longest name that fits, not one that is a part of it
+        code = max(named, key=lambda c: len(os.strerror(c)))
+        return OSError(code, os.strerror(code))
+    return OSError(f"the EXR library could not write it: {text.replace(tmp, 'the file')}")
 
 
 def load_image(path) -> tuple[np.ndarray, np.ndarray | None]:
