@@ -23,7 +23,8 @@ __version__ = "0.1.0"
 _HOME = {
     "MAX_DIMENSION": "primes", "primes": "primes",
     "faure_permutation": "radical_inverse", "radical_inverse": "radical_inverse",
-    "SCRAMBLES": "halton", "halton": "halton", "hammersley": "halton", "Halton": "halton",
+    "SCRAMBLES": "halton", "halton": "halton", "hammersley": "halton",
+    "Halton": "halton_engine",
     "fibonacci_lattice": "lattices", "good_lattice_vector": "lattices",
     "korobov_vector": "lattices", "lattice_criterion": "lattices", "rank1_lattice": "lattices",
     "latin_hypercube": "monte_carlo", "random_points": "monte_carlo",
@@ -100,7 +101,8 @@ sys.modules[__name__].__class__ = _Package
 
 if TYPE_CHECKING:  # what static tools (type checkers, the API docs) see
     from . import discrepancy, samplers
-    from .halton import SCRAMBLES, Halton, halton, hammersley
+    from .halton import SCRAMBLES, halton, hammersley
+    from .halton_engine import Halton
     from .integrate import integrate
     from .lattices import (
         fibonacci_lattice,

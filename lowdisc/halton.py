@@ -15,14 +15,17 @@ Scrambling options (``scramble=``):
     Owen's nested uniform scrambling, hash-based (see :mod:`lowdisc.owen`): the
     permutation of each digit depends on the digits before it, so every point is uniform
     and nets stay nets. For Hammersley sets the first coordinate is scrambled too.
+
+The scipy engine over these points, :class:`lowdisc.Halton`, is in
+:mod:`lowdisc.halton_engine`, so that these functions do not import ``scipy.stats``.
 """
 
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.stats import qmc
 
 from . import _radical
 from . import owen as _owen
@@ -33,7 +36,10 @@ from ._validate import as_choice, as_int, as_out, check_output_size
 from .primes import MAX_DIMENSION, primes
 from .radical_inverse import _faure_cached
 
-__all__ = ["halton", "hammersley", "Halton", "SCRAMBLES"]
+if TYPE_CHECKING:  # static tools see it here (docs link lowdisc.halton.Halton); see __getattr__
+    from .halton_engine import Halton  # noqa: F401
+
+__all__ = ["halton", "hammersley", "SCRAMBLES"]
 
 #: The valid values of ``scramble``.
 SCRAMBLES = (None, "faure", "random", "owen")
@@ -96,6 +102,10 @@ def _check_common(n, d, scramble, seed, *, start=0, d_name="d", check_size=True)
         raise ValueError(
             f"start + n must be at most 2**63 (indices are 63-bit); got start={start}, n={n}"
         )
+    if scramble is not None and not isinstance(scramble, str):
+        shown = ", ".join(repr(c) for c in SCRAMBLES)
+        raise TypeError(f"scramble must be one of {{{shown}}}; got {scramble!r} of type "
+                        f"{type(scramble).__name__}")
     scramble = as_choice(scramble, "scramble", SCRAMBLES)
     # A seed given with a deterministic scramble is still validated (a malformed one is
     # almost surely a bug) and its key ignored by the kernels; None draws no entropy
@@ -266,59 +276,10 @@ def hammersley(n: int, d: int = 2, *, scramble: str | None = None, seed=None,
     return out
 
 
-class Halton(qmc.QMCEngine):
-    """The Halton sequence as a random-access engine (a ``scipy.stats.qmc.QMCEngine``).
-
-    Parameters
-    ----------
-    d : int
-        Dimension, ``1 <= d <= MAX_DIMENSION``.
-    scramble : {None, "faure", "random", "owen"}
-        Digit scrambling (see :func:`halton`). A random scrambling is drawn once, when
-        the engine is made, and kept by ``reset``.
-    seed : None, int, SeedSequence or Generator
-        Keys ``scramble="random"`` and ``"owen"``.
-
-    Notes
-    -----
-    ``points(n_min, n_max)`` returns the points with indices ``n_min..n_max-1`` directly;
-    ``random(n)`` continues from where the previous call stopped, as in scipy, and
-    ``fast_forward(n)`` skips without generating.
-
-    Examples
-    --------
-    >>> from lowdisc import Halton
-    >>> eng = Halton(2)
-    >>> eng.points(1, 3)
-    array([[0.5       , 0.33333333],
-           [0.25      , 0.66666667]])
-    >>> eng.random(2)
-    array([[0.        , 0.        ],
-           [0.5       , 0.33333333]])
-    """
-
-    def __init__(self, d: int, *, scramble: str | None = None, seed=None) -> None:
-        _, d, _, scramble, key = _check_common(0, d, scramble, seed)
-        super().__init__(d=d)
-        self.scramble = scramble
-        self._key = key
-
-    def points(self, n_min: int, n_max: int) -> np.ndarray:
-        """Points with indices ``n_min <= i < n_max``, shape ``(n_max - n_min, d)``."""
-        n_min = as_int(n_min, "n_min", minimum=0)
-        n_max = as_int(n_max, "n_max", minimum=n_min, maximum=_MAX_INDEX)
-        n = n_max - n_min
-        check_output_size(n, self.d, what="point set")
-        out = np.empty((n, self.d))
-        if n:
-            _rows(n_min, n, self.d, self.scramble, self._key, out, 0, 0)
-        return out
-
-    def _random(self, n: int = 1, *, workers: int = 1) -> np.ndarray:
-        n = as_int(n, "n", minimum=0)
-        return self.points(self.num_generated, self.num_generated + n)
-
-    def fast_forward(self, n: int) -> Halton:
-        """Skip ``n`` points without generating them."""
-        self.num_generated += as_int(n, "n", minimum=0)
-        return self
+def __getattr__(name: str):
+    # The engine moved to lowdisc.halton_engine (it imports scipy.stats, which the
+    # functions here do not need); code that imported it from here still finds it.
+    if name == "Halton":
+        from .halton_engine import Halton
+        return Halton
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
