@@ -15,10 +15,10 @@ are independent (whatever the dependence between the points of one replication).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 from ._validate import as_float
 
@@ -76,6 +76,8 @@ class RQMCEstimate:
 
     def half_width(self, level: float = 0.95):
         """Half the width of :meth:`ci` at ``level``."""
+        from scipy import stats  # here, not at import: only the interval needs it
+
         t = stats.t.ppf(0.5 + level / 2.0, self.replications - 1)
         return t * self.stderr
 
@@ -104,6 +106,14 @@ def rqmc_estimate(values) -> RQMCEstimate:
     -------
     RQMCEstimate
         ``mean``, ``variance`` (of the mean), ``stderr`` and ``ci(level)``.
+
+    Warns
+    -----
+    RuntimeWarning
+        When every replication holds the same values though the values vary: the
+        replications are not independent randomizations (most likely an unscrambled
+        sampler, or one engine per replication made with the same seed), so the
+        variance, ``stderr`` and ``ci`` are zero and say nothing about the error.
 
     Raises
     ------
@@ -164,4 +174,18 @@ def rqmc_estimate(values) -> RQMCEstimate:
             f"overflows float64 (largest magnitude {np.abs(arr).max():g}); rescale the "
             "integrand"
         )
+    _warn_if_identical(arr)
     return est
+
+
+def _warn_if_identical(arr: np.ndarray) -> None:
+    """Warn when all replications are the same values (see :func:`rqmc_estimate`). A
+    constant integrand's identical values are exact, not suspect, and pass silently."""
+    first = arr[0]
+    if np.array_equal(arr, np.broadcast_to(first, arr.shape)) and not np.all(
+            first == first.flat[0]):
+        warnings.warn(
+            f"all {arr.shape[0]} replications are identical, so the error estimate is "
+            "zero and meaningless: the points were not independently randomized (likely "
+            "an unscrambled sampler, or the same seed for every replication)",
+            RuntimeWarning, stacklevel=3)

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import warnings
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -10,6 +14,7 @@ from hypothesis.extra import numpy as hnp
 from scipy import stats
 
 from lowdisc import (
+    Halton,
     fibonacci_lattice,
     halton,
     hammersley,
@@ -22,6 +27,8 @@ from lowdisc import (
 )
 
 
+# Identical rows are valid input here; their warning is tested on its own below.
+@pytest.mark.filterwarnings("ignore:all .* replications are identical:RuntimeWarning")
 @given(v=hnp.arrays(np.float64, st.tuples(st.integers(2, 12), st.integers(1, 9)),
                     elements=st.floats(-1e6, 1e6)))
 def test_estimate_matches_the_formula(v):
@@ -67,6 +74,37 @@ def test_exact_values_and_several_integrands():
 def test_bad_values(values, err, match):
     with pytest.raises(err, match=match):
         rqmc_estimate(values)
+
+
+def test_identical_replications_warn():
+    # The mistake this catches: one unscrambled engine per "replication" (or the same seed
+    # for each) gives r copies of one point set, and a variance of exactly zero.
+    reps = [Halton(4, scramble=False).random(64) for _ in range(8)]
+    values = np.array([np.prod(2 * x, axis=1) for x in reps])
+    with pytest.warns(RuntimeWarning, match="all 8 replications are identical, so the error "
+                                            "estimate is zero and meaningless") as record:
+        est = rqmc_estimate(values)
+    assert est.variance == 0.0
+    assert record[0].filename == __file__  # points at the caller's line
+    with pytest.warns(RuntimeWarning, match="identical"):
+        rqmc_estimate(np.tile(np.arange(6.0).reshape(1, 3, 2), (3, 1, 1)))
+
+
+def test_distinct_or_constant_replications_do_not_warn():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rqmc_estimate([[1.0, 3.0], [1.0, 3.5]])
+        rqmc_estimate([[1.0, 3.0], [3.0, 1.0]])  # same values, in another order
+        # A constant integrand is integrated exactly: zero error is the truth.
+        assert rqmc_estimate(np.full((4, 8), 2.5)).variance == 0.0
+
+
+def test_the_estimate_needs_scipy_stats_only_for_its_interval():
+    code = ("import sys, lowdisc\nest = lowdisc.rqmc_estimate([[1.0, 2.0], [2.0, 4.0]])\n"
+            "print('scipy.stats' in sys.modules)\nest.ci()\nprint('scipy.stats' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+    assert done.stdout.split() == ["False", "True"]
 
 
 def test_bad_level():
