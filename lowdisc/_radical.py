@@ -28,7 +28,7 @@ its table (a vectorised loop), and the tile is then written out row by row, so t
 the table reads and the output writes are sequential.
 
 Digit permutations are an argument ``digits`` whose type selects the permutation
-(:mod:`lowdisc._radical_digits`): ``None``, a table per dimension (Faure's or a user's,
+(:mod:`lowdisc._radical_digits`): a table per dimension (Faure's, a user's or the identity,
 or Faure's recursion for bases whose tables would be too large to keep), or a keyed
 pseudo-random permutation per digit position (Kensler's hash, no memory). Every kernel
 is compiled once per permutation it is called with, and holds that one's code alone.

@@ -3,10 +3,9 @@
 A kernel of :mod:`lowdisc._radical` takes its permutation as an argument ``digits`` whose
 *type* says which permutation it is:
 
-``None``
-    No permutation (plain radical inverses).
 :class:`TableDigits`
-    A table per dimension (Faure's, or a user's).
+    A table per dimension (Faure's, or a user's), or none (plain radical inverses: the
+    identity, where a column's offset is negative).
 :class:`FaureDigits`
     Faure's permutations, from tables for the leading bases and evaluated by the
     recursion for the bases whose tables would be too large to keep.
@@ -17,8 +16,12 @@ A kernel of :mod:`lowdisc._radical` takes its permutation as an argument ``digit
 The primitives below are overloaded on that type, so Numba compiles every kernel once
 per permutation it is called with, and each specialisation holds that permutation's code
 alone (rule 3 of :mod:`lowdisc._jit`): a Faure-scrambled Halton set never compiles the
-hashed permutation (about 0.6 s of LLVM time on its own) and plain radical inverses
-compile neither. The type is fixed per mode, so each kernel has one signature per mode.
+hashed permutation (about 0.6 s of LLVM time on its own). Plain and table-permuted
+digits share one type because they cost the same to compile and, in the block-table path
+where the time goes, the same to run (the permutation is read only to build the tables
+and on carries): a plain set after a Faure-scrambled one (the README's first lines) then
+compiles nothing new. The type is fixed per mode, so each kernel has one signature per
+mode.
 """
 
 from __future__ import annotations
@@ -42,8 +45,10 @@ _OVERLOAD_JIT = dict(error_model="numpy", nogil=True)
 
 class TableDigits(NamedTuple):
     """Column j's digits are permuted by ``table[offs[j]:offs[j] + b]``, the same table at
-    every digit position (Faure's, or a user's). Both arrays are read-only int64 (one
-    signature for every caller)."""
+    every digit position (Faure's, or a user's), or left as they are where ``offs[j] < 0``
+    (plain radical inverses). Both arrays are read-only int64 (one signature for every
+    caller): plain, Faure-scrambled and user-permuted radical inverses run one compiled
+    kernel, so a process that asks for two of them compiles it once."""
 
     table: np.ndarray
     offs: np.ndarray
@@ -150,7 +155,12 @@ def _permute_digit(digits, j, b, a, pk, scratch):
     if _is(digits, HashedDigits):
         return lambda digits, j, b, a, pk, scratch: hashed_digit(a, b, pk)
     if _is(digits, TableDigits):
-        return lambda digits, j, b, a, pk, scratch: digits.table[digits.offs[j] + a]
+        def table_digit(digits, j, b, a, pk, scratch):
+            off = digits.offs[j]
+            if off >= 0:
+                return digits.table[off + a]
+            return a
+        return table_digit
     if _is(digits, FaureDigits):
         def faure_digit(digits, j, b, a, pk, scratch):
             off = digits.offs[j]
@@ -158,8 +168,6 @@ def _permute_digit(digits, j, b, a, pk, scratch):
                 return digits.table[off + a]
             return faure_at(b, a, scratch)
         return faure_digit
-    if isinstance(digits, types.NoneType):
-        return lambda digits, j, b, a, pk, scratch: a
     return None
 
 
@@ -168,11 +176,9 @@ def _moves_zero(digits, j):
     if _is(digits, HashedDigits):
         return lambda digits, j: True
     if _is(digits, TableDigits):
-        return lambda digits, j: digits.table[digits.offs[j]] != 0
+        return lambda digits, j: digits.offs[j] >= 0 and digits.table[digits.offs[j]] != 0
     if _is(digits, FaureDigits):
         return lambda digits, j: False  # Faure's permutations fix 0
-    if isinstance(digits, types.NoneType):
-        return lambda digits, j: False
     return None
 
 

@@ -70,7 +70,8 @@ def _plan(d: int, scramble: str | None):
     for j, b in enumerate(bases):
         ks[j], inv[j] = _radical.digit_split(int(b))
     if scramble is None:
-        digits = None
+        # the identity in every column (see TableDigits): the kernels Faure's use
+        digits = TableDigits(np.zeros(1, np.int64), np.full(d, -1, np.int64))
     elif scramble == "random":
         digits = np.arange(d, dtype=np.int64)
     else:
@@ -81,7 +82,7 @@ def _plan(d: int, scramble: str | None):
         table = (np.concatenate([_faure_cached(int(b)) for b in bases[:n_tab]]) if n_tab
                  else np.zeros(1, np.int64))
         digits = (TableDigits if n_tab == d else FaureDigits)(table, offs)
-    for a in (bases, ks, inv, *(() if digits is None else digits)):
+    for a in (bases, ks, inv, *(digits if isinstance(digits, tuple) else ())):
         if isinstance(a, np.ndarray):
             a.setflags(write=False)
     return bases, ks, inv, digits
