@@ -3,7 +3,8 @@
 ::
 
     bdpt render SCENE [--sampler NAME] [--spp N] [--width W --height H] [--kmax K]
-                      [--seed S] [--param KEY=VALUE ...] --out FILE [--stderr FILE]
+                      [--seed S] [--param KEY=VALUE ...] [--time-limit SECONDS]
+                      --out FILE [--stderr FILE]
     bdpt scenes
     bdpt samplers
     bdpt reproduce ...        (the experiments, when bdpt.experiments is installed)
@@ -12,6 +13,9 @@ SCENE is a scene file or the name of a built-in scene; the image format follows 
 extension of ``--out`` (.exr, .npy, .png). Ctrl-C (SIGINT) or SIGTERM writes the image of
 the passes finished so far, with their count, and exits with status 130 (143 for SIGTERM);
 a second signal while the image is being written does not stop the write.
+``--time-limit SECONDS`` stops the render the same way once that much time has passed
+(after its first pass at the latest), writes the passes finished, says so, and exits with
+status 0.
 """
 
 from __future__ import annotations
@@ -38,6 +42,19 @@ def _param(text: str):
     return key, _value(value)
 
 
+def _time_limit(text: str | None) -> float | None:
+    """``--time-limit``'s seconds (None without it), or a ValueError naming the option."""
+    from .render import _time_limit as check
+
+    if text is None:
+        return None
+    try:
+        return check(float(text), "--time-limit")
+    except ValueError:  # not a number, or not a positive finite one: as it was typed
+        raise ValueError(f"--time-limit must be a positive, finite number of seconds; got "
+                         f"{text!r}") from None
+
+
 def _render(args, got) -> int:
     import lowdisc
     from lowdisc.files import check_distinct, check_output_path, exit_status, signals_deferred
@@ -53,6 +70,7 @@ def _render(args, got) -> int:
             return 2
     try:
         _exposure(args.exposure)
+        time_limit = _time_limit(args.time_limit)
         # fail before a long render, not after it (folders are made when the image is)
         check_distinct(**{"--out": args.out, "--stderr": args.stderr})
         check_output_path(args.out, name="--out")
@@ -70,24 +88,34 @@ def _render(args, got) -> int:
                         width=args.width, height=args.height, kmax=args.kmax,
                         light_tracing=args.light_tracing, heuristic=args.heuristic,
                         progress=not args.quiet, threads=args.threads,
-                        **dict(args.param))
+                        time_limit=time_limit, **dict(args.param))
     except (ValueError, TypeError, FileNotFoundError) as exc:
         print(f"bdpt render: error: {exc}", file=sys.stderr)
         return 2
+    # the status is that of the signal that stopped the render, not of one more sent while
+    # the image is written (which is only recorded)
+    stopped_by = got.received[0] if got.received else None
     if result.spp_done == 0:
         print("bdpt render: interrupted before the first complete pass; nothing written",
               file=sys.stderr)
-        return exit_status(got.last)
+        return exit_status(stopped_by)
     written = [args.out]
-    try:
-        with signals_deferred(got):  # a second signal must not cut the save short
+    with signals_deferred(got):  # a second signal cuts short neither the save nor its report
+        try:
             result.save(args.out, exposure=args.exposure)
             if args.stderr and result.stderr is not None:
                 result.save_stderr(args.stderr, exposure=args.exposure)
                 written.append(args.stderr)
-    except OSError as exc:
-        print(f"bdpt render: error: cannot write the image: {exc}", file=sys.stderr)
-        return 2
+        except OSError as exc:
+            print(f"bdpt render: error: cannot write the image: {exc}", file=sys.stderr)
+            return 2
+        _report(args, result, written, time_limit)
+    return exit_status(stopped_by) if result.interrupted else 0
+
+
+def _report(args, result, written: list[str], time_limit: float | None) -> None:
+    """The lines on standard error after the image is written: what it holds, and why it
+    holds fewer samples than asked for."""
     if args.stderr and result.stderr is None:
         print(f"note: no standard-error image: sampler {result.sampler!r} gave "
               f"{result.settings['replications']} replication(s)", file=sys.stderr)
@@ -99,8 +127,10 @@ def _render(args, got) -> int:
     if result.interrupted:
         print(f"bdpt render: interrupted: the image holds {result.spp_done} of {result.spp} "
               f"samples per pixel", file=sys.stderr)
-        return exit_status(got.last)
-    return 0
+    elif result.time_limit_reached:  # asked for, so not a failure: status 0
+        print(f"bdpt render: time limit of {time_limit:g} s reached after {result.spp_done} "
+              f"of {result.spp} passes; saved {result.spp_done} passes to "
+              f"{', '.join(written)}", file=sys.stderr)
 
 
 def _sampler_lines() -> list[str]:
@@ -161,13 +191,21 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
                    help="MIS heuristic (default: balance)")
     r.add_argument("--threads", type=int, help="threads (default: the usable cores)")
     r.add_argument("--exposure", type=float, default=0.0, help="PNG exposure in stops")
+    r.add_argument("--time-limit", metavar="SECONDS",
+                   help="stop after this many seconds (a positive number; the clock starts "
+                        "as the render does and includes compiling on a first run) and "
+                        "write the passes finished, as Ctrl-C does; the first pass is "
+                        "always finished, so there is an image; exit status 0 "
+                        "(default: no limit)")
     r.add_argument("--out", "-o", required=True,
                    help="output image (.exr, .npy or .png); missing folders are created "
                         "once the image is written, and a failed write leaves any earlier "
                         "file as it was")
     r.add_argument("--stderr", help="also write the per-pixel standard error image here "
                    "(a path other than --out's)")
-    r.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    r.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress report (a bar on a terminal, otherwise a plain line "
+                        "at most every 10 s)")
     r.set_defaults(func=_render)
     s = sub.add_parser("scenes", help="list the built-in scenes")
     s.set_defaults(func=_scenes)
@@ -183,17 +221,20 @@ def build_parser(*, experiments: bool = True) -> argparse.ArgumentParser:
     return p
 
 
-def main(argv=None) -> int:
-    """Entry point of the ``bdpt`` console script; returns the exit status.
+def main(argv=None, *, program: bool = False) -> int:
+    """Run the ``bdpt`` command line with ``argv`` (default ``sys.argv[1:]``); return the
+    exit status.
 
     SIGINT and SIGTERM are handled from the start: before the work has anything to keep,
-    one line and status 130 (143 for SIGTERM), never a traceback.
+    one line and status 130 (143 for SIGTERM), never a traceback. ``program=True`` (the
+    console script, :func:`console`) ignores both once the run is over, so that a signal
+    sent as it exits cannot replace its status with a kill.
     """
     from lowdisc.files import exit_status, stop_on_signals
 
     argv = sys.argv[1:] if argv is None else list(argv)
     first = next((a for a in argv if not a.startswith("-")), None)
-    with stop_on_signals() as got:
+    with stop_on_signals(program=program) as got:
         try:
             if first == "reproduce":
                 try:
@@ -211,5 +252,11 @@ def main(argv=None) -> int:
             return exit_status(exc)
 
 
+def console() -> None:
+    """The ``bdpt`` console script (and ``python -m bdpt.cli``): :func:`main` as the whole
+    process, exiting with its status."""
+    sys.exit(main(program=True))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

@@ -14,6 +14,8 @@ settings give the same image bit for bit, whatever the thread count or batch siz
 from __future__ import annotations
 
 import dataclasses
+import math
+import numbers
 import os
 import queue
 import time
@@ -24,6 +26,11 @@ import numba
 import numpy as np
 
 import lowdisc
+
+# lowdisc's memory check and the error it raises (OutputTooLargeError, which lowdisc's
+# documentation promises users and bdpt's tests catch) are in no public module of
+# lowdisc yet: taken from where they live rather than copied, so both packages refuse an
+# oversized request alike
 from lowdisc._validate import check_output_size
 
 from . import embree
@@ -33,6 +40,7 @@ from .connect import HEURISTICS, accumulate, connect, resolve, scratch_size, slo
 from .dimensions import dims_needed
 from .film import Film, save_image
 from .geometry import Geometry, chunk_workers, default_threads, run_chunks
+from .progress import Progress
 from .scene import Scene, load_scene
 from .subpaths import allocate, start, step
 from .wavefront import trace_chunk
@@ -70,7 +78,7 @@ class RenderResult:
         (None with fewer than two).
     spp : int
         Samples per pixel asked for; ``spp_done`` is how many the image holds (fewer only
-        when the render was interrupted).
+        when the render was interrupted or reached its time limit).
     seed, sampler
         The seed and the sampler's name.
     rays : int
@@ -81,9 +89,11 @@ class RenderResult:
         NaN or infinite contributions, counted and left out of the image.
     settings : dict
         Everything the render used (resolution, kmax, light tracing, heuristic,
-        strategies, sampler parameters, threads, batch size, dimensions).
+        strategies, sampler parameters, threads, batch size, dimensions, time limit).
     interrupted : bool
         Whether a KeyboardInterrupt ended the render early.
+    time_limit_reached : bool
+        Whether the render stopped at its ``time_limit`` before ``spp`` passes.
     """
 
     image: np.ndarray
@@ -97,6 +107,7 @@ class RenderResult:
     settings: dict
     spp_done: int
     interrupted: bool = False
+    time_limit_reached: bool = False
 
     def save(self, path, *, exposure: float = 0.0) -> Path:
         """Write the image (format from the extension: .exr, .npy, .png); an EXR also
@@ -137,6 +148,20 @@ def _positive(value, name):
     if value < 1:
         raise ValueError(f"{name} must be at least 1; got {value}")
     return int(value)
+
+
+def _time_limit(value, name: str = "time_limit") -> float | None:
+    """``value`` as seconds, a positive finite number, or None (no limit)."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number of seconds or None (no limit); got "
+                        f"{value!r}")
+    seconds = float(value)
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"{name} must be a positive, finite number of seconds; got "
+                         f"{value!r}")
+    return seconds
 
 
 def _check_memory(width: int, height: int, spp: int, kmax: int, batch: int, threads: int,
@@ -238,7 +263,7 @@ def enabled_strategies(kmax: int, light_tracing: bool, strategies=None) -> np.nd
 def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, height=None,
            kmax=None, light_tracing=None, heuristic: str = "balance", progress: bool = False,
            strategies=None, threads: int | None = None, batch_size: int | None = None,
-           **sampler_params) -> RenderResult:
+           time_limit: float | None = None, **sampler_params) -> RenderResult:
     """Render ``scene`` by bidirectional path tracing.
 
     Parameters
@@ -259,7 +284,9 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         MIS weights; "none" leaves contributions unweighted and is meant for single
         strategies (``strategies=[(s, t)]``).
     progress : bool
-        Show a progress bar (tqdm).
+        Report progress on standard error (:class:`bdpt.progress.Progress`): a bar when
+        standard error is a terminal, otherwise a plain line at the start, at most every
+        10 s and at the end. False reports nothing.
     strategies : iterable of (s, t), optional
         Use only these strategies (the MIS weights are then over these alone).
     threads : int, optional
@@ -269,6 +296,12 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         Samples traced together (memory grows with it; the image does not depend on it).
         Default: as many as fit in 64 MiB of batch storage (what each sample adds to
         the film, and its sampler coordinates), from 8192 to 32768.
+    time_limit : float, optional
+        Seconds of wall time, counted from the call (loading the scene and, on a first
+        call, compiling the kernels included), after which the render stops as Ctrl-C
+        stops it: the time is looked at after each batch, and the image keeps the passes
+        complete by then, with ``time_limit_reached=True``. It always finishes its first
+        pass, however late, so there is an image. None (the default): no limit.
 
     Returns
     -------
@@ -277,7 +310,11 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
     Notes
     -----
     Ctrl-C (KeyboardInterrupt) stops the render after the last complete pass and returns
-    what is done, with ``spp_done`` samples per pixel and ``interrupted=True``.
+    what is done, with ``spp_done`` samples per pixel and ``interrupted=True``. A time
+    limit stops it the same way: only whole passes enter the image (every pixel has the
+    same sample count), so the result is exactly the image of ``spp=spp_done``. It runs
+    over the limit by at most the batch being traced when the limit passes (and by the
+    whole first pass if that takes longer); a smaller ``batch_size`` stops it sooner.
 
     Examples
     --------
@@ -304,6 +341,8 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
         shown = ", ".join(repr(h) for h in HEURISTICS)
         raise ValueError(f"{heuristic!r} is not a valid heuristic. It must be one of {{{shown}}}")
     threads = default_threads() if threads is None else _positive(threads, "threads")
+    time_limit = _time_limit(time_limit)
+    deadline = None if time_limit is None else t0 + time_limit
     batch = _default_batch(kmax) if batch_size is None else _positive(batch_size, "batch_size")
 
     if isinstance(sampler, str):
@@ -331,13 +370,7 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
 
     P = width * height
     total = P * spp
-    interrupted = False
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=total, unit="sample", unit_scale=True, desc=f"bdpt {scene.name}",
-                   mininterval=0.5)
+    interrupted = out_of_time = False
     pending = []  # a traced batch not yet in the film: (batch, first, last, passes done)
 
     def settle():
@@ -349,23 +382,25 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
             tracer.accumulate(done, first, buf)
             film.commit(buf, first, complete)
 
-    try:
-        for a in range(0, total, tracer.batch):
-            b = min(total, a + tracer.batch)
-            after = np.arange(b, min(total, b + tracer.batch), dtype=np.int64)
-            # the batch before enters the film on this thread while the others trace
-            done = tracer.trace(np.arange(a, b, dtype=np.int64), P,
-                                after if after.size else None, before=settle)
-            pending.append((done, a // P, (b - 1) // P, b // P))
-            if bar is not None:
+    with Progress(total, f"bdpt {scene.name}", "sample", enabled=progress) as bar:
+        try:
+            for a in range(0, total, tracer.batch):
+                b = min(total, a + tracer.batch)
+                after = np.arange(b, min(total, b + tracer.batch), dtype=np.int64)
+                # the batch before enters the film on this thread while the others trace
+                done = tracer.trace(np.arange(a, b, dtype=np.int64), P,
+                                    after if after.size else None, before=settle)
+                pending.append((done, a // P, (b - 1) // P, b // P))
                 bar.update(b - a)
-        settle()
-    except KeyboardInterrupt:
-        interrupted = True
-        settle()  # a batch fully traced still counts
-    finally:
-        if bar is not None:
-            bar.close()
+                # out of time, once the first pass is complete (so there is an image):
+                # stop as Ctrl-C does, keeping the whole passes traced so far
+                if deadline is not None and P <= b < total and time.perf_counter() >= deadline:
+                    out_of_time = True
+                    break
+            settle()
+        except KeyboardInterrupt:
+            interrupted = True
+            settle()  # a batch fully traced still counts
 
     settings = {
         "scene": scene.name, "width": width, "height": height, "kmax": kmax,
@@ -374,12 +409,13 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
             (int(s), int(t)) for s, t in zip(*np.nonzero(on), strict=True)),
         "sampler": smp.name, "sampler_params": dict(sampler_params),
         "replications": int(film.replications), "threads": threads,
-        "batch_size": tracer.batch, "dims": tracer.dims,
+        "batch_size": tracer.batch, "dims": tracer.dims, "time_limit": time_limit,
     }
     return RenderResult(
         image=film.image(), stderr=film.stderr(), spp=spp, seed=seed, sampler=smp.name,
         rays=tracer.rays, seconds=time.perf_counter() - t0, invalid=tracer.invalid,
-        settings=settings, spp_done=film.passes_done, interrupted=interrupted)
+        settings=settings, spp_done=film.passes_done, interrupted=interrupted,
+        time_limit_reached=out_of_time)
 
 
 class _Tracer:

@@ -461,8 +461,17 @@ def _discrepancy(args) -> None:
 # --- entry point ----------------------------------------------------------------------------
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, program: bool = False) -> int:
     """Run the ``lowdisc`` command line with ``argv`` (default ``sys.argv[1:]``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the command's name.
+    program : bool
+        True when this call is the whole process (the console script, :func:`console`):
+        SIGINT and SIGTERM are then ignored once the command is done, so that a signal sent
+        as it exits cannot replace its status with a kill.
 
     Returns
     -------
@@ -488,7 +497,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else _EXIT_USAGE
     prog = f"lowdisc {args.command}"
     try:
-        with stop_on_signals():
+        with stop_on_signals(program=program):
             if args.command == "points":
                 _points(args)
             else:
@@ -505,3 +514,8 @@ def main(argv: list[str] | None = None) -> int:
         return _EXIT_USAGE
     return 0
 
+
+def console() -> None:
+    """The ``lowdisc`` console script: :func:`main` as the whole process, exiting with its
+    status."""
+    sys.exit(main(program=True))

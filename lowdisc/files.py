@@ -281,7 +281,7 @@ def exit_status(signum: int | KeyboardInterrupt | None) -> int:
 
 
 @contextlib.contextmanager
-def _handlers(handler):
+def _handlers(handler, *, then=None):
     if threading.current_thread() is not threading.main_thread():
         yield  # Python delivers signals to the main thread only: nothing to change here
         return
@@ -290,13 +290,19 @@ def _handlers(handler):
         yield
     finally:
         for s, h in before.items():
-            signal.signal(s, h)
+            signal.signal(s, h if then is None else then)
 
 
 @contextlib.contextmanager
-def stop_on_signals() -> Iterator[Signals]:
+def stop_on_signals(*, program: bool = False) -> Iterator[Signals]:
     """Within the block, SIGINT raises ``KeyboardInterrupt`` and SIGTERM :class:`Terminated`
     (a ``KeyboardInterrupt`` too); the :class:`Signals` yielded records which came.
+
+    With ``program=True`` (the block is a console script's whole run) both signals are
+    ignored after the block instead of getting their earlier handlers back: the run is over
+    and its files are written, and a signal sent as it exits (a second Ctrl-C just after
+    the image is saved) must not turn its exit status into a kill. The handlers are
+    replaced in one step each, so no signal finds the default handler in between.
 
     >>> import os, signal
     >>> with stop_on_signals() as got:
@@ -314,7 +320,7 @@ def stop_on_signals() -> Iterator[Signals]:
         got.received.append(signum)
         raise (Terminated if signum == signal.SIGTERM else KeyboardInterrupt)()
 
-    with _handlers(handler):
+    with _handlers(handler, then=signal.SIG_IGN if program else None):
         yield got
 
 

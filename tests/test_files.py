@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import stat
 import subprocess
 import sys
@@ -17,7 +18,11 @@ from lowdisc.files import (
     atomic_path,
     atomic_write,
     check_distinct,
+    Terminated,
     check_output_path,
+    exit_status,
+    signals_deferred,
+    stop_on_signals,
     write_bytes,
     write_text,
 )
@@ -125,3 +130,47 @@ def test_mode_is_checked():
     with pytest.raises(ValueError, match="mode must be 'w' or 'wb'; got 'a'"), \
             atomic_write("x", "a"):
         pass
+
+
+def test_stop_on_signals_raises_records_and_restores():
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    with stop_on_signals() as got:
+        with pytest.raises(Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+    assert got.received == [signal.SIGTERM, signal.SIGINT] and got.last == signal.SIGINT
+    assert {s: signal.getsignal(s) for s in before} == before
+    assert exit_status(Terminated()) == 143 and exit_status(KeyboardInterrupt()) == 130
+
+
+def test_signals_deferred_lets_the_block_finish():
+    with stop_on_signals() as got:
+        with signals_deferred(got):
+            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGTERM)
+            finished = True
+    assert finished and sorted(got.received) == [signal.SIGINT, signal.SIGTERM]
+
+
+_AFTER_PROGRAM = """
+import os, signal, sys
+from lowdisc.files import stop_on_signals
+
+with stop_on_signals(program=True):
+    pass
+os.kill(os.getpid(), signal.SIGINT)
+os.kill(os.getpid(), signal.SIGTERM)
+print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN, "still here")
+sys.exit(3)
+"""
+
+
+def test_a_program_ignores_signals_once_its_run_is_over():
+    """A console script's run is over when its block ends: a signal sent as it exits (a
+    second Ctrl-C just after the image is written) neither kills it nor changes its
+    status (3 here)."""
+    done = subprocess.run([sys.executable, "-c", _AFTER_PROGRAM], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 3, done.stderr
+    assert done.stdout.strip() == "True still here" and "Traceback" not in done.stderr

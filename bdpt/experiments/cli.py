@@ -141,10 +141,13 @@ def parser() -> argparse.ArgumentParser:
     return add_arguments(p)
 
 
-def main(argv=None) -> int:
+def main(argv=None, *, program: bool = False) -> int:
+    """Run ``python -m bdpt.experiments`` with ``argv`` (default ``sys.argv[1:]``); return
+    the exit status. ``program=True`` (run as ``python -m``) ignores SIGINT and SIGTERM once
+    the run is over, so that a signal sent as it exits cannot replace its status."""
     from lowdisc.files import exit_status, stop_on_signals
 
-    with stop_on_signals():
+    with stop_on_signals(program=program):
         try:
             return run(parser().parse_args(argv))
         except KeyboardInterrupt as exc:  # while starting: nothing to keep yet

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -123,6 +124,53 @@ def test_interrupted_render_keeps_the_complete_passes():
     assert r.interrupted and r.spp_done == 250 // 64 == 3 and r.spp == 8
     full = bdpt.render("furnace", spp=3, seed=4, width=8, height=8, kmax=2)
     np.testing.assert_array_equal(r.image, full.image)
+
+
+def test_a_time_limit_keeps_the_whole_passes_done_by_then(tmp_path, warm_glass_sphere):
+    """Out of time, the render stops as Ctrl-C stops it: batches of 100 samples over 64
+    pixels cut passes in two, and the image holds only the whole ones, exactly the image
+    of spp=spp_done, whose count the file records."""
+    limit = 1.5
+    r = bdpt.render("glass_sphere", spp=10**6, width=8, height=8, seed=7, batch_size=100,
+                    time_limit=limit)
+    assert r.time_limit_reached and not r.interrupted
+    assert 1 <= r.spp_done < r.spp == 10**6 and r.settings["time_limit"] == limit
+    full = bdpt.render("glass_sphere", spp=r.spp_done, width=8, height=8, seed=7)
+    np.testing.assert_array_equal(r.image, full.image)
+    np.testing.assert_array_equal(r.stderr, full.stderr)
+    assert _passes_in(r.save(tmp_path / "t.exr")) == r.spp_done
+    # It stops only once the limit has passed, after the batch then being traced: a batch
+    # of 100 samples takes milliseconds, and the 20 s beyond the limit are for a loaded
+    # two-core machine that can stall a process for seconds.
+    assert limit <= r.seconds < limit + 20
+
+
+def test_a_time_limit_before_the_first_pass_still_finishes_it():
+    """However early the limit passes, the render finishes its first pass, so there is an
+    image: batches of 50 over 64 pixels complete it with the second batch, and the render
+    stops there."""
+    r = bdpt.render("furnace", spp=8, width=8, height=8, kmax=2, seed=4, batch_size=50,
+                    time_limit=1e-9)
+    assert r.time_limit_reached and r.spp_done == 1
+    one = bdpt.render("furnace", spp=1, width=8, height=8, kmax=2, seed=4)
+    np.testing.assert_array_equal(r.image, one.image)
+
+
+def test_a_time_limit_not_reached_changes_nothing():
+    r = bdpt.render("furnace", spp=4, width=6, height=4, kmax=2, seed=3, time_limit=600)
+    ref = bdpt.render("furnace", spp=4, width=6, height=4, kmax=2, seed=3)
+    assert not r.time_limit_reached and r.spp_done == 4
+    np.testing.assert_array_equal(r.image, ref.image)
+
+
+@pytest.mark.parametrize("value, error", [
+    (0, ValueError), (-1, ValueError), (float("nan"), ValueError), (float("inf"), ValueError),
+    ("30", TypeError), (True, TypeError), ([30], TypeError),
+])
+def test_bad_time_limits_are_refused(value, error):
+    with pytest.raises(error, match=r"time_limit must be .*seconds.*; got ") as info:
+        bdpt.render("furnace", spp=1, width=2, height=2, time_limit=value)
+    assert repr(value) in str(info.value)
 
 
 def test_invalid_contributions_are_counted_and_kept_out():
@@ -270,3 +318,85 @@ def test_a_signal_at_start_up_is_one_line(tmp_path, signum, status):
     last = err.strip().splitlines()[-1]
     assert "Traceback" not in err and "interrupted" in last and "nothing written" in last, err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_time_limit_in_a_log(tmp_path, warm_glass_sphere):
+    """--time-limit with standard error piped, as to a log: plain progress lines (no
+    carriage returns), the image of the whole passes done with their count, a line saying
+    the limit was reached, and status 0 (the stop was asked for)."""
+    out = tmp_path / "limited.exr"
+    proc = _start_render(out, "--time-limit", "3")
+    err = _finish(proc, "")
+    assert proc.returncode == 0, err
+    assert "\r" not in err and "Traceback" not in err
+    found = re.search(r"time limit of 3 s reached after (\d+) of 100000 passes; saved (\d+) "
+                      r"passes to (.+)$", err, re.MULTILINE)
+    assert found, err
+    passes = int(found[1])
+    assert 1 <= passes < 100000 and int(found[2]) == passes and found[3] == str(out)
+    assert _passes_in(out) == passes
+    # The render's own time (its summary line) stops after the batch being traced when the
+    # limit passes, a 32768-sample batch of about a second here; the 60 s beyond the limit
+    # are for a loaded two-core machine, even one compiling the kernels afresh (about 40 s).
+    seconds = float(re.search(r"spp in ([0-9.]+) s", err)[1])
+    assert 3 <= seconds < 3 + 60
+    assert [p.name for p in tmp_path.iterdir()] == ["limited.exr"]
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "abc"])
+def test_cli_bad_time_limit_is_one_line(tmp_path, value):
+    """A bad --time-limit is refused before any work: one line naming the option and the
+    value as typed, status 2, no traceback, no file."""
+    done = subprocess.run([sys.executable, "-m", "bdpt.cli", "render", "furnace",
+                           "--time-limit", value, "--out", str(tmp_path / "new" / "x.exr")],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    assert lines[0] == (f"bdpt render: error: --time-limit must be a positive, finite number "
+                        f"of seconds; got {value!r}")
+    assert list(tmp_path.iterdir()) == []
+
+
+_SAVE_UNDER_LIMIT = """
+import resource, sys
+from pathlib import Path
+
+import matplotlib.image  # noqa: F401  (imported, and its caches made, before the limit)
+import numpy as np
+import OpenEXR  # noqa: F401
+
+import bdpt
+from lowdisc.files import OutputError
+
+# noise, which no format compresses below the limit
+big = np.random.default_rng(0).random((128, 128, 3))
+resource.setrlimit(resource.RLIMIT_FSIZE, (16384, 16384))
+failed = 0
+for ext in (".exr", ".png", ".npy"):
+    try:
+        bdpt.save_image(Path(sys.argv[1]) / f"keep{ext}", big, stderr=big)
+    except OutputError as exc:
+        print(exc, file=sys.stderr)
+        failed += 1
+sys.exit(1 if failed == 3 else 0)
+"""
+
+
+def test_a_failed_image_save_leaves_the_earlier_file(tmp_path):
+    """Under a file-size limit (ulimit -f) too small for the new image, every format's
+    save fails with an OutputError naming the file and the reason, keeps the earlier file
+    byte for byte and leaves no temporary file."""
+    small = np.random.default_rng(1).random((4, 4, 3))
+    good = {}
+    for ext in (".exr", ".png", ".npy"):
+        good[ext] = bdpt.save_image(tmp_path / f"keep{ext}", small).read_bytes()
+    done = subprocess.run([sys.executable, "-c", _SAVE_UNDER_LIMIT, str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 1, done.stderr
+    for ext, data in good.items():
+        path = tmp_path / f"keep{ext}"
+        assert f"cannot write {str(path)!r}: the file would exceed the size limit" \
+            in done.stderr, done.stderr
+        assert path.read_bytes() == data
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.exr", "keep.npy", "keep.png"]
