@@ -23,14 +23,13 @@ renamed over it once complete, so a failed write leaves an earlier file as it wa
 from __future__ import annotations
 
 import errno
-import io
 import numbers
 import os
 from pathlib import Path
 
 import numpy as np
 
-from lowdisc.files import atomic_path, atomic_write
+from lowdisc.files import atomic_path, write_npy
 
 from ._jit import jit
 
@@ -231,21 +230,12 @@ def save_image(path, image, *, stderr=None, exposure: float = 0.0, metadata=None
     # through a temporary file renamed over the target: a failed write (a full disk, a
     # file-size limit, Ctrl-C) leaves an earlier image as it was
     if ext == ".npy":
-        _write_npy(path, img)
+        write_npy(path, img)
     elif ext == ".png":
         _write_png(path, to_srgb8(img, exposure))
     else:
         _write_exr(path, img, se, header_extra)
     return path
-
-
-def _write_npy(path: Path, img: np.ndarray) -> None:
-    # numpy writes a real file with tofile, whose error for a short write carries no
-    # errno; from memory the file's own write says what failed
-    buf = io.BytesIO()
-    np.save(buf, img)
-    with atomic_write(path) as f:
-        f.write(buf.getbuffer())
 
 
 def _write_png(path: Path, srgb8: np.ndarray) -> None:

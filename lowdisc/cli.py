@@ -27,7 +27,14 @@ from pathlib import Path
 import numpy as np
 
 from ._validate import as_points
-from .files import atomic_path, atomic_write, check_output_path, exit_status, stop_on_signals
+from .files import (
+    atomic_path,
+    atomic_write,
+    check_output_path,
+    exit_status,
+    stop_on_signals,
+    write_npy,
+)
 
 __all__ = ["main", "METHODS", "SCRAMBLE_CHOICES", "RANDOMIZE_CHOICES"]
 
@@ -371,8 +378,7 @@ def _points(args) -> None:
 
 def _write(x: np.ndarray, out: str, kind: str) -> None:
     if kind == "npy":
-        with atomic_write(out) as handle:
-            np.save(handle, x)
+        write_npy(out, x)
     elif kind == "csv":
         with atomic_write(out, "w") as handle:
             _write_csv_rows(handle, x)

@@ -43,7 +43,7 @@ from pathlib import Path
 
 __all__ = ["OutputError", "Signals", "Terminated", "atomic_path", "atomic_write",
            "check_distinct", "check_output_path", "exit_status", "signals_deferred",
-           "stop_on_signals", "write_bytes", "write_text"]
+           "stop_on_signals", "write_bytes", "write_npy", "write_text"]
 
 #: What each errno means for a file being written, in words.
 _REASONS = {
@@ -246,6 +246,28 @@ def write_text(path, text: str) -> Path:
     """Write ``text`` (UTF-8) to ``path`` atomically; return the path."""
     with atomic_write(path, "w") as f:
         f.write(text)
+    return Path(path)
+
+
+class _Writes:
+    """Only a file's ``write``: numpy then hands it the data in chunks."""
+
+    def __init__(self, f) -> None:
+        self.write = f.write
+
+
+def write_npy(path, array) -> Path:
+    """Write ``array`` as a ``.npy`` file atomically; return the path.
+
+    numpy writes a real file with ``tofile``, whose short write (a full disk, a size limit)
+    fails as "N requested and M written", without a reason; given only the file's
+    ``write``, numpy writes the data in chunks of a few MiB through it, and a failure is
+    the operating system's error, which :class:`OutputError` puts in words.
+    """
+    import numpy as np
+
+    with atomic_write(path, "wb") as f:
+        np.save(_Writes(f), np.asarray(array), allow_pickle=False)
     return Path(path)
 
 

@@ -238,6 +238,30 @@ def test_a_signal_mid_write_keeps_the_earlier_file(tmp_path, signum, status):
     assert [p.name for p in tmp_path.iterdir()] == ["x.csv"]
 
 
+@pytest.mark.parametrize("suffix", [".npy", ".csv"])
+def test_a_file_size_limit_keeps_the_earlier_file(tmp_path, suffix):
+    """Under a file-size limit (ulimit -f, as a full disk) too small for the points: one
+    line saying so in words and naming the file, status 2, the earlier file byte for byte
+    and no temporary file left."""
+    import resource
+
+    out = tmp_path / f"keep{suffix}"
+    out.write_bytes(b"earlier")
+
+    def limited():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (16384, 16384))
+
+    done = subprocess.run(
+        [str(Path(sys.executable).with_name("lowdisc")), "points", "halton", "-n", "10000",
+         "-d", "8", "--out", str(out)], capture_output=True, text=True, preexec_fn=limited,
+        timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip() == (f"lowdisc points: error: cannot write {str(out)!r}: the "
+                                   "file would exceed the size limit for files (ulimit -f)")
+    assert out.read_bytes() == b"earlier"
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
+
+
 def test_discrepancy_prints_every_metric(tmp_path, capsys):
     x = lowdisc.halton(64, 2, scramble="faure")  # two dimensions: every metric applies
     np.save(tmp_path / "x.npy", x)
