@@ -150,3 +150,19 @@ def test_engine_is_still_found_in_lowdisc_halton():
 
     assert moved is Halton
     assert Halton.__module__ == "lowdisc.halton_engine"
+
+
+def test_as_the_engine_of_scipys_multivariate_normal():
+    """Unscrambled, the first point is the origin, which the inverse normal maps to about
+    -6.47 (scipy clips it); scrambled by default, each seed is a replication of its own."""
+    from scipy.stats import qmc
+
+    draws = [qmc.MultivariateNormalQMC(np.zeros(2), engine=lowdisc.Halton(2, seed=s))
+             .random(512) for s in range(4)]
+    plain = qmc.MultivariateNormalQMC(np.zeros(2), engine=lowdisc.Halton(2, scramble=False))
+    assert np.all(plain.random(1) < -6)
+    # |z| > 5 has probability 6e-7 per coordinate: with fixed seeds, never here
+    assert all(np.all(np.abs(x[0]) < 5) for x in draws)
+    assert all(not np.array_equal(draws[0], x) for x in draws[1:])
+    # a scrambled Halton set's mean error is far below a random one's (1/sqrt(512) = 0.044)
+    assert np.all(np.abs(np.mean([x.mean(axis=0) for x in draws], axis=0)) < 0.044)

@@ -79,7 +79,8 @@ def summary(name: str) -> str:
     """
     as_choice(name, "sampler name", NAMES)
     doc = inspect.getdoc(_REGISTRY[name]) or ""
-    return doc.split("\n\n")[0].replace("\n", " ").removeprefix(f"``{name}``: ")
+    text = doc.split("\n\n")[0].replace("\n", " ").removeprefix(f"``{name}``: ")
+    return text[:1].upper() + text[1:]  # a sentence, whether or not it followed a name
 
 
 def get(name: str, *, spp: int, seed=None, **params) -> Sampler:

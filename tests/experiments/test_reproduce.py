@@ -45,10 +45,15 @@ def test_tiny_grid_kill_resume_identical(tmp_path, client):
     assert len(plan.grid) == 2 * (4 * 2 + 3 * 2)  # scenes x (mc: 4 n, m=4: 3 n) x 2 seeds
     grid = plan.grid
 
-    # An uninterrupted run.
+    # An uninterrupted run, after the constructions report (as make demo writes it).
+    (tmp_path / "full" / "lowdisc").mkdir(parents=True)
+    (tmp_path / "full" / "lowdisc" / "report.md").write_text("# constructions\n")
     full = reproduce(setting, tmp_path / "full", client=client, progress=False, log=None)
     assert full.report.exists() and (tmp_path / "full" / "results.csv").exists()
     text = full.report.read_text()
+    assert "[constructions report](lowdisc/report.md)" in text
+    for term in ("*samples per pixel and technique* (n)", "*master*", "*replication*"):
+        assert term in text, term
     assert "Samples needed" in text and "glass_sphere" in text and "office" in text
     assert set(full.grid.computed) == {t.key for t in plan.tasks}
     # The report's table of results holds exactly the stored records of the grid.
@@ -82,6 +87,8 @@ def test_tiny_grid_kill_resume_identical(tmp_path, client):
     assert set(resumed.grid.skipped) == before
     assert set(resumed.grid.computed) == {t.key for t in plan.tasks} - before
     assert _results(out) == _results(tmp_path / "full")  # bit for bit
+    # no constructions report beside this one: no link to a missing page
+    assert "constructions report" not in resumed.report.read_text()
     assert resumed.masters.keys() == full.masters.keys()
     for key, m in resumed.masters.items():
         np.testing.assert_array_equal(m.mean, full.masters[key].mean)
