@@ -129,12 +129,11 @@ def _discrepancy_cases() -> list[Case]:
     out = []
     for name in ("star", "l2_star", "centered_l2", "wraparound_l2", "mixture_l2",
                  "symmetric_l2", "star_lower_bound"):
-        for x in ("x2", "x8"):
+        # star is exact up to d = 3, and its 2-D and 3-D methods are kernels of their own
+        for x in ("x2", "x3" if name == "star" else "x8"):
             call = f"lowdisc.discrepancy.{name}({x})"
             out.append(Case(f"discrepancy.{name} d={x[1]}", "call", setup, call,
                             target=CALL_TARGET))
-    out.append(Case("discrepancy.star d=3", "call", setup, "lowdisc.discrepancy.star(x3)",
-                    target=CALL_TARGET))
     for name in ("extreme", "torus"):
         out.append(Case(f"discrepancy.{name} d=2", "call", setup,
                         f"lowdisc.discrepancy.{name}(x2)", target=CALL_TARGET))
