@@ -2,14 +2,18 @@
 
 Prints ns per coordinate for every generator at each size and worker count, and the
 ratios the targets are stated in: scipy's scrambled Halton over ours (higher is better
-for us) and ours over the floor, numpy filling a preallocated array of the same size.
+for us) and ours over the floor, numpy filling a preallocated array of the same size;
+for Sobol' points, scipy's Sobol' and QMCPy's DigitalNetB2 over ours.
 
-Run: ``python benchmarks/generation.py`` (``--quick`` for smaller sizes).
+Run: ``python benchmarks/generation.py`` (``--quick`` for smaller sizes, ``--only sobol``
+for the generators whose name holds a word; a partial run is saved as a quick one is,
+beside the full results, never over them).
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import warnings
 
@@ -37,6 +41,8 @@ def generators(n: int, d: int, workers: int):
     buf = out
     rng = np.random.default_rng(1)
     m = int(np.log2(n))
+    # a new seed per call: LMS builds its matrices for every seed, as scipy's engine does
+    seeds = itertools.count(1)
     gens = {
         "lowdisc halton": (lambda: lowdisc.halton(n, d, out=out), True),
         "lowdisc halton faure": (lambda: lowdisc.halton(n, d, scramble="faure", out=out), True),
@@ -48,7 +54,17 @@ def generators(n: int, d: int, workers: int):
         "lowdisc rank1 lattice": (lambda: lowdisc.rank1_lattice(n, zvec, out=out), True),
         "scipy Halton(scramble=False)": (lambda: _scipy_halton(False, n, d, workers), True),
         "scipy Halton(scramble=True)": (lambda: _scipy_halton(True, n, d, workers), True),
+        "lowdisc sobol": (lambda: lowdisc.sobol(n, d, out=out), True),
+        "lowdisc sobol lms": (
+            lambda: lowdisc.sobol(n, d, scramble="lms", seed=next(seeds), out=out), True),
+        "lowdisc sobol owen": (
+            lambda: lowdisc.sobol(n, d, scramble="owen", seed=next(seeds), out=out), True),
+        "scipy Sobol(scramble=False)": (
+            lambda: qmc.Sobol(d, scramble=False).random_base2(m), False),
         "scipy Sobol(scramble=True)": (lambda: qmc.Sobol(d, rng=1).random_base2(m), False),
+        "qmcpy DigitalNetB2(randomize=False)": (
+            lambda: _qmcpy("DigitalNetB2", n, d, randomize=False), False),
+        "qmcpy DigitalNetB2": (lambda: _qmcpy("DigitalNetB2", n, d), False),
         "qmcpy Halton": (lambda: _qmcpy("Halton", n, d), False),
         "qmcpy Lattice": (lambda: _qmcpy("Lattice", n, d), False),
         "numpy fill (floor)": (lambda: buf.fill(0.5), False),
@@ -59,12 +75,12 @@ def generators(n: int, d: int, workers: int):
     return gens
 
 
-def _qmcpy(kind: str, n: int, d: int):
+def _qmcpy(kind: str, n: int, d: int, **options):
     import qmcpy
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        gen = getattr(qmcpy, kind)(d, seed=7)
+        gen = getattr(qmcpy, kind)(d, seed=7, **options)
         return gen.gen_samples(n)
 
 
@@ -72,46 +88,102 @@ def _scipy_halton(scramble: bool, n: int, d: int, workers: int):
     return qmc.Halton(d, scramble=scramble, rng=1).random(n, workers=workers)
 
 
+# Sobol' rows: ours, and the scipy and QMCPy generators of the same randomization (owen has
+# no peer there; it is set against their scrambled engines, LMS + digital shift).
+_SOBOL_PEERS = {
+    "lowdisc sobol": ("scipy Sobol(scramble=False)", "qmcpy DigitalNetB2(randomize=False)"),
+    "lowdisc sobol lms": ("scipy Sobol(scramble=True)", "qmcpy DigitalNetB2"),
+    "lowdisc sobol owen": ("scipy Sobol(scramble=True)", "qmcpy DigitalNetB2"),
+}
+_HALTON_ROWS = ("lowdisc halton faure", "lowdisc halton faure (fresh)",
+                "lowdisc hammersley faure", "lowdisc halton random", "lowdisc halton",
+                "lowdisc rank1 lattice")
+_FLOORS = ("numpy fill (floor)", "numpy full (fresh floor)")
+
+
+def _selected(name: str, word: str) -> bool:
+    """Whether ``--only word`` runs ``name``: it holds the word, or is a floor or the peer
+    of a generator that does."""
+    def holds(x):
+        return word.lower() in x.lower()
+    peers = {p for ours, ps in _SOBOL_PEERS.items() if holds(ours) for p in ps}
+    return holds(name) or name in _FLOORS or name in peers
+
+
+def _ratio(times: dict, num: tuple, den: tuple) -> str:
+    return f"{times[num] / times[den]:.1f}x" if num in times and den in times else "-"
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    ap.add_argument("--only", metavar="WORD",
+                    help="only the generators whose name holds WORD (and their peers and "
+                         "the floors)")
     args = ap.parse_args(argv)
     sizes = QUICK_SIZES if args.quick else SIZES
-    rows, summary = [], []
+    partial = args.quick or args.only is not None
+    rows, summary, sobol_summary = [], [], []
     for n, d in sizes:
         times = {}
+        size = f"2^{int(np.log2(n))}"
         for workers in (1, 2):
             with numba_threads(workers):
                 for name, (fn, threaded) in generators(n, d, workers).items():
                     if not threaded and workers == 2:
                         continue
-                    reps = 3 if "scipy Halton" in name or "qmcpy" in name else 7
-                    t = best_time(fn, repeats=reps)
+                    if args.only and not _selected(name, args.only):
+                        continue
+                    slow = "scipy" in name or "qmcpy" in name
+                    t = best_time(fn, repeats=3 if slow else 7)
                     times[name, workers] = t
-                    rows.append([f"2^{int(np.log2(n))}", str(d), str(workers), name,
+                    rows.append([size, str(d), str(workers), name,
                                  f"{t / (n * d) * 1e9:.2f}"])
-        floor = times["numpy fill (floor)", 1]
-        fresh_floor = times["numpy full (fresh floor)", 1]
         for workers in (1, 2):
-            scipy_t = times["scipy Halton(scramble=True)", workers]
-            for ours in ("lowdisc halton faure", "lowdisc halton faure (fresh)",
-                         "lowdisc hammersley faure", "lowdisc halton random",
-                         "lowdisc halton", "lowdisc rank1 lattice"):
+            for ours in _HALTON_ROWS:
+                if (ours, workers) not in times:
+                    continue
+                floor = _FLOORS[1] if "fresh" in ours else _FLOORS[0]
+                summary.append([size, str(d), str(workers), ours,
+                                _ratio(times, ("scipy Halton(scramble=True)", workers),
+                                       (ours, workers)),
+                                _ratio(times, (ours, workers), (floor, 1))])
+            for ours, (scipy_peer, qmcpy_peer) in _SOBOL_PEERS.items():
+                if (ours, workers) not in times:
+                    continue
                 t = times[ours, workers]
-                f = fresh_floor if "fresh" in ours else floor
-                summary.append([f"2^{int(np.log2(n))}", str(d), str(workers), ours,
-                                f"{scipy_t / t:.1f}x", f"{t / f:.2f}x"])
+                sobol_summary.append([size, str(d), str(workers), ours,
+                                      f"{t / (n * d) * 1e9:.2f}",
+                                      _ratio(times, (scipy_peer, 1), (ours, workers)),
+                                      _ratio(times, (qmcpy_peer, 1), (ours, workers)),
+                                      _ratio(times, (ours, workers), (_FLOORS[0], 1))])
     write_table("generation", "Point generation: ns per coordinate",
-                ["n", "d", "workers", "generator", "ns/coord"], rows, quick=args.quick)
-    write_table("generation_ratios", "Point generation: ratios",
-                ["n", "d", "workers", "ours", "scipy scrambled Halton / ours",
-                 "ours / floor (1 thread)"], summary,
-                notes="Targets: Faure-scrambled Halton and Hammersley >= 12x scipy's "
-                      "Halton(scramble=True) at equal workers and <= 2x the fill floor; "
-                      "rank-1 lattice <= 3x the floor. Rows marked (fresh) allocate their "
-                      "output and are compared with np.full (allocate + fill); the others "
-                      "fill a preallocated array (out=) and are compared with ndarray.fill.",
-                quick=args.quick)
+                ["n", "d", "workers", "generator", "ns/coord"], rows, quick=partial)
+    if summary:
+        write_table("generation_ratios", "Point generation: ratios",
+                    ["n", "d", "workers", "ours", "scipy scrambled Halton / ours",
+                     "ours / floor (1 thread)"], summary,
+                    notes="Targets: Faure-scrambled Halton and Hammersley >= 12x scipy's "
+                          "Halton(scramble=True) at equal workers and <= 2x the fill floor; "
+                          "rank-1 lattice <= 3x the floor. Rows marked (fresh) allocate their "
+                          "output and are compared with np.full (allocate + fill); the others "
+                          "fill a preallocated array (out=) and are compared with "
+                          "ndarray.fill.",
+                    quick=partial)
+    if sobol_summary:
+        write_table("generation_sobol", "Sobol' point generation: ratios",
+                    ["n", "d", "workers", "ours", "ns/coord", "scipy Sobol / ours",
+                     "qmcpy DigitalNetB2 / ours", "ours / floor (1 thread)"], sobol_summary,
+                    notes="Peers: plain sobol against scipy's Sobol(scramble=False) and "
+                          "QMCPy's DigitalNetB2(randomize=False); lms and owen against their "
+                          "scrambled defaults (LMS + digital shift: neither has a fast nested "
+                          "uniform scramble). scipy's and QMCPy's Sobol' run on one thread "
+                          "(they take no workers): the workers=1 rows are the equal-workers "
+                          "comparison. Every call builds its engine (scipy, QMCPy) or its "
+                          "randomization for a new seed (ours). Targets: plain and LMS >= 3x "
+                          "scipy's Sobol' at equal workers; owen <= 5 ns per coordinate on "
+                          "one thread.",
+                    quick=partial)
 
 
 if __name__ == "__main__":

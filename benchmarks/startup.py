@@ -120,6 +120,10 @@ def _lowdisc_cases() -> list[Case]:
         calls[f"halton scramble={s}"] = f"lowdisc.halton(1024, 8, scramble={s}, seed=1)"
         calls[f"hammersley scramble={s}"] = f"lowdisc.hammersley(256, 4, scramble={s}, seed=1)"
         calls[f"Halton scramble={s}"] = f"lowdisc.Halton(8, scramble={s}, seed=1).random(256)"
+    for scramble in (None, "shift", "lms", "owen"):
+        s = repr(scramble)
+        calls[f"sobol scramble={s}"] = f"lowdisc.sobol(1024, 8, scramble={s}, seed=1)"
+        calls[f"Sobol scramble={s}"] = f"lowdisc.Sobol(8, scramble={s}, seed=1).random(256)"
     return [Case(f"lowdisc.{k}", "call", setup, v, target=CALL_TARGET) for k, v in calls.items()]
 
 

@@ -25,6 +25,7 @@ _HOME = {
     "faure_permutation": "radical_inverse", "radical_inverse": "radical_inverse",
     "SCRAMBLES": "halton", "halton": "halton", "hammersley": "halton",
     "Halton": "halton_engine",
+    "sobol": "sobol", "Sobol": "sobol_engine",
     "fibonacci_lattice": "lattices", "good_lattice_vector": "lattices",
     "korobov_vector": "lattices", "lattice_criterion": "lattices", "rank1_lattice": "lattices",
     "latin_hypercube": "monte_carlo", "random_points": "monte_carlo",
@@ -44,6 +45,7 @@ __all__ = [
     "MAX_DIMENSION",
     "SCRAMBLES",
     "Halton",
+    "Sobol",
     "faure_permutation",
     "fibonacci_lattice",
     "good_lattice_vector",
@@ -56,6 +58,7 @@ __all__ = [
     "radical_inverse",
     "random_points",
     "rank1_lattice",
+    "sobol",
     "samplers",
     "cranley_patterson",
     "random_shifts",
@@ -89,7 +92,7 @@ def __dir__() -> list[str]:
 
 class _Package(types.ModuleType):
     """lowdisc's module type. Importing a submodule binds it to its package under its own
-    name, and four public functions share their module's name (``lowdisc.halton`` is the
+    name, and five public functions share their module's name (``lowdisc.halton`` is the
     function, ``lowdisc/halton.py`` its module): the function keeps the name."""
 
     def __setattr__(self, name, value):
@@ -126,3 +129,5 @@ if TYPE_CHECKING:  # what static tools (type checkers, the API docs) see
         random_shifts,
     )
     from .rqmc import rqmc_estimate
+    from .sobol import sobol
+    from .sobol_engine import Sobol
