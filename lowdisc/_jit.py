@@ -22,15 +22,84 @@ LLVM is handed, not Numba's fixed cost, decides how long that takes
 4. **One signature.** Each distinct tuple of argument types compiles the kernel again:
    the Python side hands kernels C-contiguous arrays of fixed dtypes and int64 / uint64
    scalars, never a mix of Python ints and NumPy scalars for one argument.
+
+The on-disk cache is checked against the whole package, not one file. Numba keys a
+cached kernel on its own source file's modification time and size, while its compiled
+code holds every kernel and overload it calls, from other modules too (the radical
+inverses' digit permutations live in :mod:`lowdisc._radical_digits`, their kernels in
+:mod:`lowdisc._radical`): an edit to a callee's module alone would leave the caller's
+stale code in use. So every lowdisc kernel's cache stamp also holds a digest of all of
+lowdisc's modules (:class:`_PackageStampLocator`); an installed release never changes,
+so only an edit or an upgrade compiles again.
 """
 
 from __future__ import annotations
 
-import numba
+import functools
+import hashlib
+from pathlib import Path
 
-__all__ = ["jit"]
+import numba
+from numba.core.caching import CacheImpl
+
+__all__ = ["jit", "package_stamp"]
 
 _OPTIONS = dict(cache=True, error_model="numpy", nogil=True)
+_PACKAGE = Path(__file__).resolve().parent
+
+
+@functools.cache
+def _digest(stamps: tuple) -> str:
+    """SHA-256 of the files of ``stamps`` (path, mtime, size: a file edited while the
+    process runs is read anew), named by their paths inside the package."""
+    h = hashlib.sha256()
+    for path, _, _ in stamps:
+        h.update(str(Path(path).relative_to(_PACKAGE)).encode())
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
+def package_stamp() -> str:
+    """The digest of every module of lowdisc, subpackages included."""
+    files = sorted(_PACKAGE.rglob("*.py"))
+    return _digest(tuple((str(f), st.st_mtime_ns, st.st_size)
+                         for f, st in ((f, f.stat()) for f in files)))
+
+
+class _PackageStampLocator:
+    """The cache locator Numba would choose for a lowdisc kernel, with
+    :func:`package_stamp` added to its source file's own stamp; for any function outside
+    lowdisc, none (Numba's own are used)."""
+
+    def __init__(self, inner) -> None:
+        self._inner = inner
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if _PACKAGE not in Path(py_file).resolve().parents:
+            return None
+        for other in CacheImpl._locator_classes:
+            if other is not cls:
+                inner = other.from_function(py_func, py_file)
+                if inner is not None:
+                    return cls(inner)
+        return None
+
+    def ensure_cache_path(self):
+        return self._inner.ensure_cache_path()
+
+    def get_cache_path(self):
+        return self._inner.get_cache_path()
+
+    def get_source_stamp(self):
+        return self._inner.get_source_stamp(), package_stamp()
+
+    def get_disambiguator(self):
+        return self._inner.get_disambiguator()
+
+
+if _PackageStampLocator not in CacheImpl._locator_classes:
+    CacheImpl._locator_classes.insert(0, _PackageStampLocator)
 
 
 def jit(func=None, *, parallel: bool = False, inline: str = "never"):
