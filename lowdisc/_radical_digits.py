@@ -3,9 +3,11 @@
 A kernel of :mod:`lowdisc._radical` takes its permutation as an argument ``digits`` whose
 *type* says which permutation it is:
 
+``None``
+    No permutation: plain radical inverses, in :func:`lowdisc._radical.direct_rows`.
 :class:`TableDigits`
-    A table per dimension (Faure's, or a user's), or none (plain radical inverses: the
-    identity, where a column's offset is negative).
+    A table per dimension (Faure's, or a user's), or the identity (plain radical
+    inverses in the block-table kernels, :func:`identity_digits`).
 :class:`FaureDigits`
     Faure's permutations, from tables for the leading bases and evaluated by the
     recursion for the bases whose tables would be too large to keep.
@@ -16,12 +18,17 @@ A kernel of :mod:`lowdisc._radical` takes its permutation as an argument ``digit
 The primitives below are overloaded on that type, so Numba compiles every kernel once
 per permutation it is called with, and each specialisation holds that permutation's code
 alone (rule 3 of :mod:`lowdisc._jit`): a Faure-scrambled Halton set never compiles the
-hashed permutation (about 0.6 s of LLVM time on its own). Plain and table-permuted
-digits share one type because they cost the same to compile and, in the block-table path
-where the time goes, the same to run (the permutation is read only to build the tables
-and on carries): a plain set after a Faure-scrambled one (the README's first lines) then
-compiles nothing new. The type is fixed per mode, so each kernel has one signature per
-mode.
+hashed permutation (about 0.6 s of LLVM time on its own). The type is fixed per mode, so
+each kernel has one signature per mode.
+
+Plain sets hand the block-table kernels (:func:`~lowdisc._radical.block_tables` and
+:func:`~lowdisc._radical.table_rows`, most of a first call's compile) the identity as a
+table, so a plain set after a Faure-scrambled one (the README's first lines) compiles
+nothing new there: those kernels read the permutation only to build the tables and on
+carries, and ran plain sets at 2^14 x 256 within 3-5 % of their own specialisation's
+speed. The direct kernel permutes every coordinate it writes, and a lookup there cost
+20 % at d = 5000 (a branch on a negative offset instead: 3.5x, the loop no longer
+vectorised), so it is given ``None``, compiled only when some column has no table.
 """
 
 from __future__ import annotations
@@ -35,8 +42,8 @@ from numba.extending import overload
 from ._hash import hash3, permute
 from ._jit import jit
 
-__all__ = ["FaureDigits", "HashedDigits", "TableDigits", "faure_at", "moves_zero", "permute_digit",
-           "position_key", "sigma"]
+__all__ = ["FaureDigits", "HashedDigits", "TableDigits", "faure_at", "identity_digits",
+           "moves_zero", "permute_digit", "position_key", "sigma"]
 
 # Options of the bodies the overloads compile (lowdisc._jit's, less the cache: they are
 # compiled into their callers, which are cached).
@@ -45,8 +52,8 @@ _OVERLOAD_JIT = dict(error_model="numpy", nogil=True)
 
 class TableDigits(NamedTuple):
     """Column j's digits are permuted by ``table[offs[j]:offs[j] + b]``, the same table at
-    every digit position (Faure's, or a user's), or left as they are where ``offs[j] < 0``
-    (plain radical inverses). Both arrays are read-only int64 (one signature for every
+    every digit position (Faure's, a user's, or for plain radical inverses the identity
+    :func:`identity_digits`). Both arrays are read-only int64 (one signature for every
     caller): plain, Faure-scrambled and user-permuted radical inverses run one compiled
     kernel, so a process that asks for two of them compiles it once."""
 
@@ -60,6 +67,16 @@ class FaureDigits(NamedTuple):
 
     table: np.ndarray
     offs: np.ndarray
+
+
+def identity_digits(d: int, max_base: int) -> TableDigits:
+    """No permutation as a :class:`TableDigits`: ``arange(max_base)`` for every one of
+    ``d`` columns, read-only (the block-table kernels' type for plain sets; see the
+    module docstring)."""
+    table, offs = np.arange(max_base, dtype=np.int64), np.zeros(d, np.int64)
+    table.setflags(write=False)
+    offs.setflags(write=False)
+    return TableDigits(table, offs)
 
 
 class HashedDigits(NamedTuple):
@@ -155,12 +172,7 @@ def _permute_digit(digits, j, b, a, pk, scratch):
     if _is(digits, HashedDigits):
         return lambda digits, j, b, a, pk, scratch: hashed_digit(a, b, pk)
     if _is(digits, TableDigits):
-        def table_digit(digits, j, b, a, pk, scratch):
-            off = digits.offs[j]
-            if off >= 0:
-                return digits.table[off + a]
-            return a
-        return table_digit
+        return lambda digits, j, b, a, pk, scratch: digits.table[digits.offs[j] + a]
     if _is(digits, FaureDigits):
         def faure_digit(digits, j, b, a, pk, scratch):
             off = digits.offs[j]
@@ -168,6 +180,8 @@ def _permute_digit(digits, j, b, a, pk, scratch):
                 return digits.table[off + a]
             return faure_at(b, a, scratch)
         return faure_digit
+    if isinstance(digits, types.NoneType):
+        return lambda digits, j, b, a, pk, scratch: a
     return None
 
 
@@ -176,9 +190,11 @@ def _moves_zero(digits, j):
     if _is(digits, HashedDigits):
         return lambda digits, j: True
     if _is(digits, TableDigits):
-        return lambda digits, j: digits.offs[j] >= 0 and digits.table[digits.offs[j]] != 0
+        return lambda digits, j: digits.table[digits.offs[j]] != 0
     if _is(digits, FaureDigits):
         return lambda digits, j: False  # Faure's permutations fix 0
+    if isinstance(digits, types.NoneType):
+        return lambda digits, j: False
     return None
 
 

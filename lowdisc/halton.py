@@ -29,7 +29,7 @@ import numpy as np
 
 from . import _radical
 from . import owen as _owen
-from ._radical_digits import FaureDigits, HashedDigits, TableDigits
+from ._radical_digits import FaureDigits, HashedDigits, TableDigits, identity_digits
 from ._seed import as_key
 from ._threads import run_chunks
 from ._validate import as_choice, as_int, as_out, check_output_size
@@ -70,8 +70,7 @@ def _plan(d: int, scramble: str | None):
     for j, b in enumerate(bases):
         ks[j], inv[j] = _radical.digit_split(int(b))
     if scramble is None:
-        # the identity in every column (see TableDigits): the kernels Faure's use
-        digits = TableDigits(np.zeros(1, np.int64), np.full(d, -1, np.int64))
+        digits = identity_digits(d, int(bases.max()))  # None in direct_rows: see _rows
     elif scramble == "random":
         digits = np.arange(d, dtype=np.int64)
     else:
@@ -168,7 +167,9 @@ def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
     elif hammersley_n:
         out[:, 0] = np.arange(start, start + n) / hammersley_n  # correctly rounded, as above
     if nb < d_ri:
-        run_chunks(_radical.direct_rows, n, rows, start, nb, bases, ks, inv, digits, out, col0)
+        # plain: no permutation at all where every coordinate is permuted (_radical_digits)
+        direct = None if scramble is None else digits
+        run_chunks(_radical.direct_rows, n, rows, start, nb, bases, ks, inv, direct, out, col0)
 
 
 def halton(n: int, d: int, *, start: int = 0, scramble: str | None = None, seed=None,

@@ -135,13 +135,13 @@ def radical_inverse(i, base: int = 2, perm=None) -> np.ndarray:
     """
     base = as_int(base, "base", minimum=2, maximum=_MAX_BASE)
     idx = _as_indices(i)
-    if perm is None:  # the identity (see TableDigits): the kernel a permutation uses
-        digits = TableDigits(np.zeros(1, np.int64), np.full(1, -1, np.int64))
+    if perm is None:
+        digits = None
     else:
         digits = TableDigits(_as_permutation(perm, base).copy(), np.zeros(1, np.int64))
-    # One signature: every caller hands the kernels read-only tables.
-    for a in digits:
-        a.setflags(write=False)
+        # One signature: every caller hands the kernels read-only tables.
+        for a in digits:
+            a.setflags(write=False)
     k, inv_bk = _radical.digit_split(base)
     flat = idx.ravel()
     if not flat.flags.writeable:
