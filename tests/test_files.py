@@ -15,10 +15,10 @@ import pytest
 
 from lowdisc.files import (
     OutputError,
+    Terminated,
     atomic_path,
     atomic_write,
     check_distinct,
-    Terminated,
     check_output_path,
     exit_status,
     signals_deferred,
