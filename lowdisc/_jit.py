@@ -22,6 +22,10 @@ LLVM is handed, not Numba's fixed cost, decides how long that takes
 4. **One signature.** Each distinct tuple of argument types compiles the kernel again:
    the Python side hands kernels C-contiguous arrays of fixed dtypes and int64 / uint64
    scalars, never a mix of Python ints and NumPy scalars for one argument.
+5. **Helpers have no Python entry point.** Every function Python may call gets a CPython
+   wrapper (and a cfunc wrapper) that unboxes its arguments, compiled and optimised with
+   it; a helper only kernels call is ``@jit(python=False)``. A 10-argument helper of a
+   few lines cost 0.31 s of CPU to compile with them and 0.23 s without.
 
 The on-disk cache is checked against the whole package, not one file. Numba keys a
 cached kernel on its own source file's modification time and size, while its compiled
@@ -41,6 +45,7 @@ from pathlib import Path
 
 import numba
 from numba.core.caching import CacheImpl
+from numba.core.registry import CPUDispatcher
 
 __all__ = ["jit", "package_stamp"]
 
@@ -102,13 +107,33 @@ if _PackageStampLocator not in CacheImpl._locator_classes:
     CacheImpl._locator_classes.insert(0, _PackageStampLocator)
 
 
-def jit(func=None, *, parallel: bool = False, inline: str = "never"):
+class _HelperDispatcher(CPUDispatcher):
+    """A kernel compiled without its CPython and cfunc wrappers (rule 5): kernels call it,
+    Python may not."""
+
+    def __call__(self, *args, **kwargs):
+        raise TypeError(f"{self.py_func.__qualname__} is a helper of lowdisc's kernels, "
+                        "compiled without a Python entry point: call it from a kernel")
+
+
+def jit(func=None, *, parallel: bool = False, inline: str = "never", python: bool = True):
     """Compile ``func`` with the project's fixed options.
 
-    Usable bare (``@jit``) or with arguments (``@jit(parallel=True)``).
+    Usable bare (``@jit``) or with arguments (``@jit(parallel=True)``). ``python=False``
+    is for a helper only other kernels call (rule 5): no wrappers are built, and a call
+    from Python raises TypeError.
     """
 
     def wrap(f):
-        return numba.njit(parallel=parallel, inline=inline, **_OPTIONS)(f)
+        if python or numba.config.DISABLE_JIT:
+            return numba.njit(parallel=parallel, inline=inline, **_OPTIONS)(f)
+        options = dict(_OPTIONS)
+        cache = options.pop("cache")
+        disp = _HelperDispatcher(py_func=f, locals={}, targetoptions=dict(
+            options, nopython=True, boundscheck=None, parallel=parallel, inline=inline,
+            no_cpython_wrapper=True, no_cfunc_wrapper=True))
+        if cache:
+            disp.enable_caching()
+        return disp
 
     return wrap if func is None else wrap(func)

@@ -79,7 +79,7 @@ def digit_split(base: int) -> tuple[int, float]:
     return k, 1.0 / p
 
 
-@jit
+@jit(python=False)
 def tail(q, b, K, digits, j, scratch):
     """phi'(q): radical inverse of the digits at positions K, K+1, ... (float64)."""
     # Collect permuted digits of q, then keep going with zero digits while a moved zero
@@ -103,7 +103,7 @@ def tail(q, b, K, digits, j, scratch):
     return t
 
 
-@jit
+@jit(python=False)
 def _init_state(i, b, K, digits, j, dig, pd, scratch):
     """Digits of the low part of ``i`` into ``dig``/``pd``; returns (N, q)."""
     bk = 1
@@ -323,7 +323,7 @@ def _tile_rows(nb):
     return t
 
 
-@jit
+@jit(python=False)
 def _put_rows(tile, g, m, out, t0, c0):
     """``out[t0 + k, c0 + j] = tile[j, k]`` for ``j < g``, ``k < m``, one output row at a
     time (sequential writes; unsigned indices, so no wraparound checks)."""
@@ -347,7 +347,7 @@ def _put_rows(tile, g, m, out, t0, c0):
             out[r, uc + j] = tile[j, kk]
 
 
-@jit
+@jit(python=False)
 def _carry(j, k, b, K, digits, dig, pd, num, qs, tails, w0, scratch):
     """Add one at digit position ``k`` (all lower digits have just wrapped to zero)."""
     w = w0[j]

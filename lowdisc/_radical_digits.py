@@ -92,7 +92,7 @@ def _is(digits, cls) -> bool:
     return isinstance(digits, types.BaseNamedTuple) and digits.instance_class is cls
 
 
-@jit
+@jit(python=False)
 def faure_at(b, x, scratch):
     """Faure's permutation of {0..b-1} at ``x``, by unwinding its recursive definition
     (``scratch[:62]`` holds the path down)."""
@@ -128,14 +128,14 @@ def faure_at(b, x, scratch):
     return y
 
 
-@jit
+@jit(python=False)
 def hashed_digit(a, b, pk):
     """Kensler's permutation keyed by ``pk`` at ``a`` (called, not inlined: its loop is
     long, and Numba's inliner mishandles it inside an inlined overload)."""
     return permute(a, b, pk)
 
 
-@jit
+@jit(python=False)
 def hashed_key(key, dim, k):
     """``hash3(key, dim, k)``, called rather than inlined: the hashed kernels derive a
     position's key in several places, and each inlined copy of the hash is compiled

@@ -141,7 +141,7 @@ def digit_count(base: int) -> tuple[int, float]:
 # ``min`` an overload compiled apart (``c if c < v else v`` is ``min(v, c)`` exactly).
 
 
-@jit
+@jit(python=False)
 def owen_digits_exact(digits, b, K, inv_bk, seed, extra):
     """Scrambled value of the fraction with digits ``digits[0..K-1]`` (most significant
     first), in a base ``b <= 64``; ``extra`` (uint64: one signature for indices and
@@ -168,7 +168,7 @@ def owen_digits_exact(digits, b, K, inv_bk, seed, extra):
     return ONE_MINUS_EPS if ONE_MINUS_EPS < v else v
 
 
-@jit
+@jit(python=False)
 def owen_digits_hashed(digits, b, K, inv_bk, seed, extra):
     """As :func:`owen_digits_exact`, for a base ``b > 64``."""
     prefix = np.uint64(0)
@@ -184,7 +184,7 @@ def owen_digits_hashed(digits, b, K, inv_bk, seed, extra):
     return ONE_MINUS_EPS if ONE_MINUS_EPS < v else v
 
 
-@jit
+@jit(python=False)
 def _point_digits(v, b, K, digits):
     """The first K base-b digits of ``v`` in [0, 1), most significant first; returns the
     key of its tail (a hash of v's 53 binary digits)."""

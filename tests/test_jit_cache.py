@@ -1,4 +1,4 @@
-"""The on-disk kernel cache follows every edit to lowdisc, not only to a kernel's own file."""
+"""lowdisc._jit: the disk cache follows every edit to lowdisc, and helpers have no Python entry."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import lowdisc
 from lowdisc import _jit
@@ -70,3 +71,12 @@ def test_an_edit_to_a_callees_module_compiles_the_kernel_again(tmp_path):
     assert table in text  # the edit below must land
     digits.write_text(text.replace(table, "return lambda digits, j, b, a, pk, scratch: a"))
     np.testing.assert_allclose(run(), [1 / 3, 2 / 3, 1 / 9, 4 / 9])
+
+
+def test_a_helper_has_no_python_entry_point():
+    """Helpers are compiled without CPython wrappers (rule 5 of lowdisc._jit): Python gets
+    a TypeError naming the helper, never a half-built call."""
+    from lowdisc import _radical
+
+    with pytest.raises(TypeError, match=r"^tail is a helper of lowdisc's kernels"):
+        _radical.tail(0, 3, 1, None, 0, np.zeros(64, np.int64))

@@ -97,7 +97,7 @@ def _max_gap(xs, circular):
     return best
 
 
-@jit
+@jit(python=False)
 def _extreme_from(xs, ys, i, best):
     # The best box whose x-run starts at point i (in x order).
     n = xs.shape[0]
@@ -114,7 +114,7 @@ def _extreme_from(xs, ys, i, best):
     return best
 
 
-@jit
+@jit(python=False)
 def _torus_from(xs, ys, i, best):
     # The best torus box whose circular x-run starts at point i.
     n = xs.shape[0]

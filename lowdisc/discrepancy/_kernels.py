@@ -288,7 +288,7 @@ def _pair_factors_of(kind, xt, ah, al, side, i, j0, m, bh, bl):
 _BLOCK = 256
 
 
-@jit
+@jit(python=False)
 def _block_pairs(lo, hi, xt, ah, al, side, part_h, part_l, scratch, kind):
     # Units lo <= u < hi: column blocks u and nb - 1 - u. The terms (i, j), i < j, of a
     # block's columns c0 <= j < c1 are summed per column over the rows i: TwoSum on
@@ -452,7 +452,7 @@ def _point_factors_of(kind, x):
     return _chosen(kind, _POINT_FACTORS)
 
 
-@jit
+@jit(python=False)
 def _point_sums(x, kind):
     n, d = x.shape
     sh = 0.0

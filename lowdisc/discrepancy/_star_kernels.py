@@ -55,7 +55,7 @@ def star1d(xs):
     return max(0.0, float(np.max(np.maximum((i + 1) / n - xs, xs - i / n))))
 
 
-@jit
+@jit(python=False)
 def _build_hull(G, cnt, sign, lo, hi, hull):
     # Upper hull of the points (G[k], sign * cnt[k]), lo <= k < hi, G non-decreasing;
     # returns its length (vertex indices in hull[lo:lo + length]). Of points with equal
@@ -83,7 +83,7 @@ def _build_hull(G, cnt, sign, lo, hi, hull):
     return length
 
 
-@jit
+@jit(python=False)
 def _add_suffix(start, size, block, cnt, lazy, dirty):
     # cnt[k] += 1 for start <= k < size: the block holding start is updated in place
     # (its hull is rebuilt when next needed), the later blocks shift their offsets.

@@ -60,7 +60,7 @@ def _volume(a):
     return v
 
 
-@jit
+@jit(python=False)
 def _delta_minus(x, a):
     # Closed box [0, a] snapped to the bounding box of its points, a updated in place.
     n, d = x.shape
@@ -85,7 +85,7 @@ def _delta_minus(x, a):
     return count / n - _volume(a)
 
 
-@jit
+@jit(python=False)
 def _delta_plus(x, a, order, outside):
     # Open box [0, a) grown, coordinate by coordinate in ``order``, until the next point
     # would enter; a updated in place. outside[i] counts the coordinates that keep
@@ -120,7 +120,7 @@ def _set_box(grid, idx, a):
         a[k] = grid[k, idx[k]]
 
 
-@jit
+@jit(python=False)
 def _evaluate(x, grid, idx, a, plus, order, outside):
     _set_box(grid, idx, a)
     if plus:
@@ -132,12 +132,12 @@ def _evaluate(x, grid, idx, a, plus, order, outside):
 _MOVE, _ORDER, _PROBE, _PROBE_MOVE, _START = 0, 1, 2, 3, 4
 
 
-@jit
+@jit(python=False)
 def _rand(key, task, purpose, counter, k):
     return hash4(key, 8 * task + purpose, counter, k)
 
 
-@jit
+@jit(python=False)
 def _move(idx, new, sizes, radius, key, task, purpose, counter):
     # Change up to three random coordinates by 1..radius grid steps either way.
     d = idx.shape[0]
@@ -151,7 +151,7 @@ def _move(idx, new, sizes, radius, key, task, purpose, counter):
         new[k] = min(max(new[k] + step, 0), sizes[k] - 1)
 
 
-@jit
+@jit(python=False)
 def _median(v):
     # np.median of an even count, (a + b) / 2 of the middle two, by insertion sort.
     m = v.shape[0]
@@ -165,7 +165,7 @@ def _median(v):
     return (v[m // 2 - 1] + v[m // 2]) / 2
 
 
-@jit
+@jit(python=False)
 def search(x, grid, sizes, iterations, key, task):
     """One search (task even: delta_plus, odd: delta_minus): the best value found."""
     n, d = x.shape

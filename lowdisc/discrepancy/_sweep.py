@@ -44,7 +44,7 @@ def one_minus(x):
     return hi, lo
 
 
-@jit
+@jit(python=False)
 def _merge(src, dst, lo, mid, hi):
     # Merge src[lo:mid] and src[mid:hi] (columns v_hi, v_lo, u_hi, u_lo; each half
     # sorted by v) into dst, returning the half's contribution sum_i u_i S_i.
@@ -92,7 +92,7 @@ def _merge(src, dst, lo, mid, hi):
     return gh, gl
 
 
-@jit
+@jit(python=False)
 def _sort_run(a, b, lo, hi, levels):
     # ``levels`` bottom-up merge levels of a[lo:hi] (ping-pong with b; after an odd
     # number of levels the result is in b), returning the summed contributions.

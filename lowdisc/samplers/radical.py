@@ -50,7 +50,7 @@ def _tables(d: int):
     return bases, ks, inv, inv_b, digits.table, digits.offs, pows
 
 
-@jit
+@jit(python=False)
 def _faure_column(idx, j, bases, ks, inv_bk, inv_b, table, offs, pows, scratch, out, r0, col):
     """``out[r0 + p, col] = phi_b(idx[p])``, Faure-permuted in dimension j: (N + tail) *
     b^-K as in :mod:`lowdisc._radical`.
