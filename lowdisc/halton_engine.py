@@ -23,17 +23,18 @@ _SEED_TYPES = ("None, a non-negative int, a numpy.random.SeedSequence, a "
                "numpy.random.Generator or a numpy.random.RandomState")
 
 
-def _engine_scramble(scramble) -> str | None:
-    """lowdisc's name for ``scramble``: ``True`` is ``"random"``, ``False`` is ``None``."""
+def _engine_scramble(scramble, choices=_ENGINE_SCRAMBLES, true: str = "random") -> str | None:
+    """lowdisc's name for an engine's ``scramble`` (one of ``choices``, scipy's spellings
+    first): ``True`` is ``true`` (here ``"random"``), ``False`` is ``None``."""
     if isinstance(scramble, (bool, np.bool_)):
-        return "random" if scramble else None
+        return true if scramble else None
     if scramble is not None and not isinstance(scramble, str):
-        shown = ", ".join(repr(c) for c in _ENGINE_SCRAMBLES)
+        shown = ", ".join(repr(c) for c in choices)
         raise TypeError(
             f"scramble must be one of {{{shown}}}; got {scramble!r} of type "
             f"{type(scramble).__name__}"
         )
-    scramble = as_choice(scramble, "scramble", _ENGINE_SCRAMBLES)
+    scramble = as_choice(scramble, "scramble", choices)
     return None if scramble is None else str(scramble)
 
 

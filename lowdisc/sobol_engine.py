@@ -11,8 +11,8 @@ import warnings
 import numpy as np
 from scipy.stats import qmc
 
-from ._validate import as_choice, as_int, check_output_size
-from .halton_engine import _engine_seed, _seed_repr
+from ._validate import as_int, check_output_size
+from .halton_engine import _engine_scramble, _engine_seed, _seed_repr
 from .sobol import MAX_DIMENSION, SCRAMBLES, _rows
 
 __all__ = ["Sobol"]
@@ -26,19 +26,10 @@ _FLOAT_DIGITS = 53
 _NOT_POWER_OF_2 = "The balance properties of Sobol' points require n to be a power of 2."
 
 
-def _engine_scramble(scramble) -> str | None:
+def _sobol_scramble(scramble) -> str | None:
     """lowdisc's name for ``scramble``: ``True`` is ``"lms"`` (scipy's LMS + digital
     shift), ``False`` is ``None``."""
-    if isinstance(scramble, (bool, np.bool_)):
-        return "lms" if scramble else None
-    if scramble is not None and not isinstance(scramble, str):
-        shown = ", ".join(repr(c) for c in _ENGINE_SCRAMBLES)
-        raise TypeError(
-            f"scramble must be one of {{{shown}}}; got {scramble!r} of type "
-            f"{type(scramble).__name__}"
-        )
-    scramble = as_choice(scramble, "scramble", _ENGINE_SCRAMBLES)
-    return None if scramble is None else str(scramble)
+    return _engine_scramble(scramble, _ENGINE_SCRAMBLES, "lms")
 
 
 class Sobol(qmc.QMCEngine):
@@ -111,7 +102,7 @@ class Sobol(qmc.QMCEngine):
     def __init__(self, d: int, *, scramble: bool | str | None = True, bits: int | None = None,
                  rng=None, seed=None) -> None:
         d = as_int(d, "d", minimum=1, maximum=MAX_DIMENSION)
-        scramble = _engine_scramble(scramble)
+        scramble = _sobol_scramble(scramble)
         bits_given = bits
         bits = 64 if bits is None else as_int(bits, "bits", minimum=1, maximum=64)
         key, shown = _engine_seed(rng, seed, scramble in _RANDOMIZED)
