@@ -34,7 +34,9 @@ inverses' digit permutations live in :mod:`lowdisc._radical_digits`, their kerne
 :mod:`lowdisc._radical`): an edit to a callee's module alone would leave the caller's
 stale code in use. So every lowdisc kernel's cache stamp also holds a digest of all of
 lowdisc's modules (:class:`_PackageStampLocator`); an installed release never changes,
-so only an edit or an upgrade compiles again.
+so only an edit or an upgrade compiles again. (bdpt's kernels have the same locator and
+helper dispatcher in :mod:`bdpt._jit`, kept apart because bdpt uses only lowdisc's public
+names.)
 """
 
 from __future__ import annotations
