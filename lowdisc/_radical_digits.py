@@ -27,8 +27,8 @@ table, so a plain set after a Faure-scrambled one (the README's first lines) com
 nothing new there: those kernels read the permutation only to build the tables and on
 carries, and ran plain sets at 2^14 x 256 within 3-5 % of their own specialisation's
 speed. The direct kernel permutes every coordinate it writes, and a lookup there cost
-20 % at d = 5000 (a branch on a negative offset instead: 3.5x, the loop no longer
-vectorised), so it is given ``None``, compiled only when some column has no table.
+20 % at d = 5000 (a branch on a negative offset, as the identity, 3.5x), so it is given
+``None``, compiled only when some column has no table.
 """
 
 from __future__ import annotations
@@ -54,8 +54,8 @@ class TableDigits(NamedTuple):
     """Column j's digits are permuted by ``table[offs[j]:offs[j] + b]``, the same table at
     every digit position (Faure's, a user's, or for plain radical inverses the identity
     :func:`identity_digits`). Both arrays are read-only int64 (one signature for every
-    caller): plain, Faure-scrambled and user-permuted radical inverses run one compiled
-    kernel, so a process that asks for two of them compiles it once."""
+    caller): plain and Faure-scrambled Halton sets share the compiled block-table kernels,
+    so a process that asks for both compiles them once."""
 
     table: np.ndarray
     offs: np.ndarray
