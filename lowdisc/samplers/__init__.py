@@ -19,6 +19,9 @@ name                    sample ``j`` of pixel ``p``
                         dimensions and pixel (Latin supercube)
 ``lss-cp``              ``lss`` permuted once, then Cranley–Patterson replications
 ``owen``                padded Owen-scrambled (0, 2)-sequence points, rows permuted
+``sobol-padded``        pbrt-v4's padded Sobol' sampler: the (0, 2)-sequence per pair of
+                        dimensions, index permuted per (pixel, replication, pair),
+                        randomized (``owen`` is its ``randomize="owen"``)
 ======================  ==============================================================
 
 ``m`` (the point-set size, where a family has one) defaults to ``spp`` and must divide it;
@@ -35,6 +38,7 @@ from .lhs import LatinHypercubeSampler
 from .mc import MonteCarloSampler
 from .owen import OwenSampler
 from .padded import LatinSupercubeSampler, PaddedSampler, ShiftedLatinSupercubeSampler
+from .padded_sobol import PaddedSobolSampler
 from .radical import HaltonSampler, ShiftedHammersleySampler
 
 __all__ = ["NAMES", "Sampler", "get", "parameters", "summary"]
@@ -50,10 +54,11 @@ _REGISTRY = {
         LatinSupercubeSampler,
         ShiftedLatinSupercubeSampler,
         OwenSampler,
+        PaddedSobolSampler,
     )
 }
 
-#: The valid sampler names, in the order of the paper's comparison.
+#: The valid sampler names: the paper's comparison, then today's production samplers.
 NAMES = tuple(_REGISTRY)
 
 
