@@ -166,7 +166,7 @@ def test_fibonacci_basis_needs_a_fibonacci_m():
 
 def test_default_m_is_spp_and_replications_follow():
     expected = {"mc": 16, "lhs": 1, "qmc": 1, "rqmc-cp": 1, "rqmc-padded": 1, "lss": 1,
-                "lss-cp": 1, "owen": 1}
+                "lss-cp": 1, "owen": 1, "sobol-padded": 1}
     for name in samplers.NAMES:
         assert samplers.get(name, spp=16, seed=0).replications == expected[name]
 
@@ -182,7 +182,9 @@ def _smooth(x):
 @pytest.mark.parametrize(
     ("name", "params"),
     [("mc", {}), ("lhs", {"m": 16}), ("rqmc-cp", {"m": 16}), ("rqmc-padded", {"m": 16}),
-     ("lss-cp", {"m": 16}), ("owen", {"m": 16})],
+     ("lss-cp", {"m": 16}), ("owen", {"m": 16}),
+     ("sobol-padded", {"m": 16, "randomize": "fast-owen"}),
+     ("sobol-padded", {"m": 16, "randomize": "permute-digits"})],
 )
 def test_randomized_samplers_are_unbiased_with_a_valid_variance_estimate(name, params):
     # 2,000 pixels are 2,000 independent runs of 4 replications of 16 samples in 6-D.
