@@ -347,7 +347,8 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
 
     if isinstance(sampler, str):
         spp = 16 if spp is None else _positive(spp, "spp")
-        smp = lowdisc.samplers.get(sampler, spp=spp, seed=seed, **sampler_params)
+        smp = lowdisc.samplers.get(sampler, spp=spp, seed=seed, image=(width, height),
+                                   **sampler_params)
     elif hasattr(sampler, "samples") and hasattr(sampler, "replication_of"):
         if sampler_params:
             raise TypeError("sampler parameters go with a sampler name, not a built sampler")

@@ -217,7 +217,9 @@ def sampler_table(pixels, spp, dims, threads):
     out_rows = []
     wall, cpu = {}, {}
     for name in samplers.NAMES:
-        s = samplers.get(name, spp=spp, seed=0)
+        # a square image holding the pixels (used only by samplers that need one)
+        side = int(np.ceil(np.sqrt(pixels)))
+        s = samplers.get(name, spp=spp, seed=0, image=(side, side))
         for t in threads:
             with numba_threads(t):
                 wall[(name, t)] = best_time(lambda s=s: s.samples(pixel, index, dims),

@@ -151,7 +151,8 @@ def _sampler_cases() -> list[Case]:
     setup = ("import lowdisc\nimport numpy as np\n"
              "pixel = np.full(16, 7, np.int64)\nindex = np.arange(16, dtype=np.int64)\n")
     return [Case(f"sampler {n}", "call", setup,
-                 f"lowdisc.samplers.get({n!r}, spp=16, seed=1).samples(pixel, index, 12)",
+                 f"lowdisc.samplers.get({n!r}, spp=16, seed=1, image=(4, 4))"
+                 ".samples(pixel, index, 12)",
                  target=CALL_TARGET) for n in NAMES]
 
 

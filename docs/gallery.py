@@ -133,7 +133,8 @@ def figure_samplers(out: Path, spp: int) -> str:
     index = np.arange(spp)
     pixel = np.full(spp, 7)
     for col, name in enumerate(names):
-        x = samplers.get(name, spp=spp, seed=SEED).samples(pixel, index, 4)
+        # pixel 7 of a 4 x 4 image (the image only reaches samplers that need one)
+        x = samplers.get(name, spp=spp, seed=SEED, image=(4, 4)).samples(pixel, index, 4)
         _scatter(axes[0, col], x, f"{name}\ndims 1-2", size=8.0)
         _scatter(axes[1, col], x, "dims 1-3", dims=(0, 2), size=8.0)
     fig.suptitle(f"{spp} samples of one pixel from each sampler", fontsize=10)

@@ -734,18 +734,7 @@ def randomizations(names=None):
     return st.builds(Randomization, st.sampled_from(chosen), st.integers(0, 2**63 - 1))
 
 
-def _accepts(name: str, param: str, value) -> bool:
-    """Whether the sampler family ``name`` takes the parameter ``param``."""
-    from lowdisc import samplers as registry
-
-    try:
-        registry.get(name, spp=13 if param == "basis" else 1, **{param: value})
-    except TypeError:
-        return False
-    return True
-
-
-def samplers(names=None, *, min_spp: int = 1, max_spp: int = 64):
+def samplers(names=None, *, min_spp: int = 1, max_spp: int = 64, image=(16, 16)):
     """A strategy for renderer-facing samplers, :func:`lowdisc.samplers.get` with valid
     parameters.
 
@@ -755,6 +744,10 @@ def samplers(names=None, *, min_spp: int = 1, max_spp: int = 64):
         Families to draw from (default: all of :data:`lowdisc.samplers.NAMES`).
     min_spp, max_spp : int
         Bounds on the samples per pixel, ``1 <= min_spp <= max_spp``.
+    image : (int, int)
+        ``(width, height)`` given to every sampler, as a renderer gives it (only those
+        that need it, such as ``sobol``, use it): ask for pixels below
+        ``width * height``.
 
     Notes
     -----
@@ -787,8 +780,8 @@ def samplers(names=None, *, min_spp: int = 1, max_spp: int = 64):
                              f"{set(registry.NAMES)}")
     if not chosen:
         raise ValueError("names must hold at least one sampler name")
-    takes_m = {name: _accepts(name, "m", 1) for name in chosen}
-    takes_basis = {name: _accepts(name, "basis", "hammersley") for name in chosen}
+    takes_m = {name: "m" in registry.parameters(name) for name in chosen}
+    takes_basis = {name: "basis" in registry.parameters(name) for name in chosen}
     fib = [13, 21, 34, 55, 89, 144, 233, 377, 610, 987]
 
     @st.composite
@@ -807,6 +800,6 @@ def samplers(names=None, *, min_spp: int = 1, max_spp: int = 64):
         shown = ", ".join(f"{k}={v!r}" for k, v in params.items())
         hypothesis.note(f"sampler: samplers.get({name!r}, spp={spp}, seed={seed}"
                         f"{', ' if shown else ''}{shown})")
-        return registry.get(name, spp=spp, seed=seed, **params)
+        return registry.get(name, spp=spp, seed=seed, image=image, **params)
 
     return build()

@@ -12,10 +12,13 @@ from lowdisc import samplers
 # Parameters under which every family is valid: spp = 16 divides into m = 16 (and 8 where
 # a family accepts m); the Fibonacci families get spp = 26 = 2 * 13 in their own tests.
 SPP = 16
+# The image of the pixel ids below, given to every sampler as a renderer gives it (only a
+# sampler that needs it, such as ``sobol``, receives it).
+IMAGE = (8, 8)
 
 
 def _make(name, seed=0, **params):
-    return samplers.get(name, spp=SPP, seed=seed, **params)
+    return samplers.get(name, spp=SPP, seed=seed, image=IMAGE, **params)
 
 
 @pytest.fixture(params=samplers.NAMES)
@@ -25,13 +28,14 @@ def name(request):
 
 def test_names_are_the_contract_catalogue():
     assert set(samplers.NAMES) <= {
-        "mc", "lhs", "qmc", "rqmc-cp", "rqmc-padded", "lss", "lss-cp", "owen", "sobol-padded"}
+        "mc", "lhs", "qmc", "rqmc-cp", "rqmc-padded", "lss", "lss-cp", "owen", "sobol-padded",
+        "sobol"}
     assert "mc" in samplers.NAMES
 
 
 def test_unknown_name_lists_the_valid_ones():
-    with pytest.raises(ValueError, match="'sobol' is not a valid sampler name") as err:
-        samplers.get("sobol", spp=4)
+    with pytest.raises(ValueError, match="'sobol2' is not a valid sampler name") as err:
+        samplers.get("sobol2", spp=4)
     for n in samplers.NAMES:
         assert repr(n) in str(err.value)
 

@@ -166,9 +166,10 @@ def test_fibonacci_basis_needs_a_fibonacci_m():
 
 def test_default_m_is_spp_and_replications_follow():
     expected = {"mc": 16, "lhs": 1, "qmc": 1, "rqmc-cp": 1, "rqmc-padded": 1, "lss": 1,
-                "lss-cp": 1, "owen": 1, "sobol-padded": 1}
+                "lss-cp": 1, "owen": 1, "sobol-padded": 1, "sobol": 1}
     for name in samplers.NAMES:
-        assert samplers.get(name, spp=16, seed=0).replications == expected[name]
+        s = samplers.get(name, spp=16, seed=0, image=(4, 4))
+        assert s.replications == expected[name]
 
 
 # --- statistics ---------------------------------------------------------------------------

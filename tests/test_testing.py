@@ -394,7 +394,7 @@ def test_samplers_reach_the_fibonacci_basis():
 
 def test_samplers_reject_unknown_names():
     with pytest.raises(ValueError, match="not a valid sampler name"):
-        samplers(["sobol"])
+        samplers(["sobol2"])
 
 
 # --- imports -------------------------------------------------------------------------------

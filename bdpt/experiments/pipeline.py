@@ -53,8 +53,8 @@ def deterministic_samplers(variants) -> frozenset:
     for v in {v.name: v for v in variants}.values():
         spp = 4 if v.m is None else v.m
         index = np.tile(np.arange(4, dtype=np.int64), 4) % spp
-        a, b = (samplers.get(v.name, spp=spp, seed=s, **v.kwargs).samples(pixel, index, 12)
-                for s in (0, 1))
+        a, b = (samplers.get(v.name, spp=spp, seed=s, image=(2, 2), **v.kwargs)
+                .samples(pixel, index, 12) for s in (0, 1))
         if np.array_equal(a, b):
             out.add(v.name)
     return frozenset(out)

@@ -22,10 +22,17 @@ name                    sample ``j`` of pixel ``p``
 ``sobol-padded``        pbrt-v4's padded Sobol' sampler: the (0, 2)-sequence per pair of
                         dimensions, index permuted per (pixel, replication, pair),
                         randomized (``owen`` is its ``randomize="owen"``)
+``sobol``               pbrt-v4's Sobol' sampler: one global Sobol' sequence over the
+                        image, the index of sample ``j`` of a pixel found from the pixel's
+                        position (built with ``image=(width, height)``)
 ======================  ==============================================================
 
 ``m`` (the point-set size, where a family has one) defaults to ``spp`` and must divide it;
 ``replications == spp // m`` (``mc``: ``spp``; ``qmc`` and ``lss``: 1).
+
+A sampler with ``needs_image`` (``sobol``) also takes ``image=(width, height)``, the image
+whose linear pixel ids ``y * width + x`` it will be asked for; ``get`` passes ``image`` to
+those samplers only, so a renderer can give it to every sampler.
 """
 
 from __future__ import annotations
@@ -33,13 +40,14 @@ from __future__ import annotations
 import inspect
 
 from .._validate import as_choice
-from ._base import Sampler
+from ._base import Sampler, as_image
 from .lhs import LatinHypercubeSampler
 from .mc import MonteCarloSampler
 from .owen import OwenSampler
 from .padded import LatinSupercubeSampler, PaddedSampler, ShiftedLatinSupercubeSampler
 from .padded_sobol import PaddedSobolSampler
 from .radical import HaltonSampler, ShiftedHammersleySampler
+from .sobol import SobolSampler
 
 __all__ = ["NAMES", "Sampler", "get", "parameters", "summary"]
 
@@ -55,6 +63,7 @@ _REGISTRY = {
         ShiftedLatinSupercubeSampler,
         OwenSampler,
         PaddedSobolSampler,
+        SobolSampler,
     )
 }
 
@@ -63,8 +72,9 @@ NAMES = tuple(_REGISTRY)
 
 
 def parameters(name: str) -> dict:
-    """The family parameters of sampler ``name`` (besides ``spp`` and ``seed``) and their
-    defaults (None: chosen from ``spp``, as each class's docstring says).
+    """The family parameters of sampler ``name`` (besides the contract's ``spp``, ``seed``
+    and ``image``) and their defaults (None: chosen from ``spp``, as each class's docstring
+    says).
 
     >>> from lowdisc import samplers
     >>> samplers.parameters("rqmc-padded")
@@ -72,7 +82,7 @@ def parameters(name: str) -> dict:
     """
     as_choice(name, "sampler name", NAMES)
     return {p: v.default for p, v in inspect.signature(_REGISTRY[name]).parameters.items()
-            if p not in ("spp", "seed")}
+            if p not in ("spp", "seed", "image")}
 
 
 def summary(name: str) -> str:
@@ -88,7 +98,7 @@ def summary(name: str) -> str:
     return text[:1].upper() + text[1:]  # a sentence, whether or not it followed a name
 
 
-def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
+def get(name: str, *, spp: int, seed=None, image=None, **params) -> Sampler:
     """Build the sampler called ``name``.
 
     Parameters
@@ -99,6 +109,10 @@ def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
         Samples per pixel (sample numbers ``0 <= index < spp``).
     seed : None, int, SeedSequence or Generator
         Keys every random choice of the sampler.
+    image : (int, int), optional
+        ``(width, height)`` of the image whose pixels ``y * width + x`` the sampler will
+        be asked for. Required by the samplers with ``needs_image`` (``sobol``), validated
+        and ignored by the others.
     **params
         Family parameters (``m``, ``basis``, ...); see each sampler class.
 
@@ -109,7 +123,8 @@ def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
     Raises
     ------
     ValueError
-        For an unknown name (the message lists :data:`NAMES`) or invalid parameters.
+        For an unknown name (the message lists :data:`NAMES`) or invalid parameters,
+        or without ``image`` for a sampler that needs it.
 
     Examples
     --------
@@ -126,4 +141,8 @@ def get(name: str, *, spp: int, seed=None, **params) -> Sampler:
             f"sampler {name!r} got unexpected parameter(s) {', '.join(map(repr, unknown))}; "
             f"its parameters besides spp and seed are: {shown}"
         )
+    if image is not None:
+        image = as_image(image)
+    if cls.needs_image:
+        return cls(spp=spp, seed=seed, image=image, **params)
     return cls(spp=spp, seed=seed, **params)

@@ -10,6 +10,12 @@ a prefix of the same values.
 The ``spp`` samples of a pixel form ``replications`` independent groups of ``m``
 samples each (sample ``index`` belongs to group ``index // m``), so a renderer can form the
 randomized quasi-Monte Carlo error estimate of Kollig and Keller (2002), eq. (9), per pixel.
+
+Pixels are linear ids, ``y * width + x`` for pixel ``(x, y)`` of a ``width`` x ``height``
+image (as :mod:`bdpt` numbers them). Most samplers treat them as opaque keys; one whose
+samples depend on where the pixel lies (``sobol``: one sequence over the whole image)
+sets the class attribute ``needs_image`` and is built with ``image=(width, height)``,
+which :func:`lowdisc.samplers.get` passes to it and to no other sampler.
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from .._seed import as_key
 from .._validate import as_int, check_output_size
 from ..primes import MAX_DIMENSION
 
-__all__ = ["Sampler"]
+__all__ = ["Sampler", "as_image"]
 
 _MAX_INDEX = 2**63 - 1
 # Samples per chunk of run_chunks, in coordinates: enough work per kernel call that its
@@ -52,6 +58,14 @@ def _as_index_array(x, name: str) -> np.ndarray:
     return arr if arr.flags.writeable else arr.copy()
 
 
+def as_image(image) -> tuple[int, int]:
+    """``image`` as ``(width, height)``, two integers of at least 1."""
+    if isinstance(image, (str, bytes)) or not hasattr(image, "__len__") or len(image) != 2:
+        raise TypeError(f"image must be (width, height), two integers; got {image!r}")
+    return (as_int(image[0], "image width", minimum=1, maximum=2**31 - 1),
+            as_int(image[1], "image height", minimum=1, maximum=2**31 - 1))
+
+
 class Sampler(ABC):
     """Base class of the renderer-facing samplers (see :func:`lowdisc.samplers.get`).
 
@@ -75,10 +89,15 @@ class Sampler(ABC):
         The kernel key derived from ``seed``.
     max_dims : int
         The largest ``dims`` that :meth:`samples` accepts.
+    needs_image : bool
+        Class attribute: the sampler is built with ``image=(width, height)`` (it places
+        samples by the pixel's position); :func:`lowdisc.samplers.get` passes ``image``
+        only to such samplers.
     """
 
     name = ""
     max_dims = MAX_DIMENSION
+    needs_image = False
 
     def __init__(self, *, spp: int, seed=None, m: int | None = None) -> None:
         self.spp = as_int(spp, "spp", minimum=1, maximum=2**31 - 1)

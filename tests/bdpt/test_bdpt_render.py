@@ -213,7 +213,7 @@ def test_cli_render(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["render", "nowhere", "--out", "x.png"], "neither a scene file nor a built-in scene"),
     (["render", "furnace", "--out", "x.tif"], "cannot tell the image format"),
-    (["render", "furnace", "--sampler", "sobol", "--out", "x.png"], "is not a sampler"),
+    (["render", "furnace", "--sampler", "sobol2", "--out", "x.png"], "is not a sampler"),
     (["render", "furnace", "--spp", "0", "--out", "x.png"], "spp must be at least 1"),
     (["render", "furnace", "--kmax", "0", "--out", "x.png"], "kmax must be at least 1"),
     (["render", "furnace", "--out", "same.exr", "--stderr", "./same.exr"],

@@ -15,8 +15,6 @@ of, Sec. 3.1); with t = 1 its error is several times Monte Carlo's at these coun
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 import pytest
 from bdpt_testing import assert_agree, sidak_threshold
@@ -31,8 +29,7 @@ SPP = 256
 
 def _params(name):
     """m = 16 samples per replication where the sampler has replications."""
-    cls = type(lowdisc.samplers.get(name, spp=16))
-    return {"m": 16} if "m" in inspect.signature(cls).parameters else {}
+    return {"m": 16} if "m" in lowdisc.samplers.parameters(name) else {}
 
 
 @pytest.fixture(scope="module")

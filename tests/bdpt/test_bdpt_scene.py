@@ -233,7 +233,7 @@ def test_camera_inside_geometry():
     ({"spp": 0}, "spp must be at least 1; got 0"),
     ({"kmax": 0}, "kmax must be at least 1; got 0"),
     ({"width": 0}, "width must be at least 1; got 0"),
-    ({"sampler": "sobol"}, "'sobol' is not a valid sampler name"),
+    ({"sampler": "sobol2"}, "'sobol2' is not a valid sampler name"),
     ({"heuristic": "max"}, "'max' is not a valid heuristic"),
     ({"strategies": [(0, 1)]}, r"strategy \(s, t\) = \(0, 1\) does not exist"),
     ({"sampler": "rqmc-cp", "m": 3, "spp": 8}, "m must divide spp"),
