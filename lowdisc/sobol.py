@@ -189,6 +189,43 @@ def _lms_numbers(key, d: int, k: int) -> tuple[np.ndarray, np.ndarray]:
 # tables and shift), one for owen; each fills rows lo:hi (see _rows for the tables). ------
 
 
+@jit(inline="always")
+def _first_h(i, low, v, hrep, d):
+    """``hrep[:d] ^=`` the :math:`v_k` of the bits k >= ``low`` of index ``i``."""
+    b = i >> np.uint64(low)
+    k = low
+    while b != np.uint64(0):
+        if b & np.uint64(1):
+            for j in range(d):
+                hrep[j] ^= v[k, j]
+        b >>= np.uint64(1)
+        k += 1
+
+
+@jit(inline="always")
+def _repeat_h(hrep, d, size):
+    """``hrep[:d]`` copied over ``hrep[:size]``, doubling the part filled."""
+    filled = d
+    while filled < size:
+        more = filled if filled < size - filled else size - filled
+        copy, done = hrep[filled:filled + more], hrep[:more]  # views: vectorized
+        for q in range(more):
+            copy[q] = done[q]
+        filled += more
+
+
+@jit(inline="always")
+def _next_h(i, low, w, hrep, d):
+    """``hrep[:d]``: h of the aligned block that starts at index ``i``, from the one
+    before's."""
+    c = trailing_zeros(i)  # >= low: the block is aligned
+    for j in range(d):
+        hrep[j] ^= w[c, j]
+    if low > 0:  # w[c] ^ w[low - 1] = v_low ^ ... ^ v_c
+        for j in range(d):
+            hrep[j] ^= w[low - 1, j]
+
+
 @jit
 def _linear_rows(lo, hi, start, v, w, table, shift, hrep, flat):
     """``flat[r d + j]`` = the word of point ``i = start + r`` in dimension j, XOR
@@ -208,27 +245,14 @@ def _linear_rows(lo, hi, start, v, w, table, shift, hrep, flat):
     i = start + np.uint64(lo)
     for j in range(d):
         hrep[j] = shift[j]
-    b = i >> np.uint64(low)
-    k = low
-    while b != np.uint64(0):
-        if b & np.uint64(1):
-            for j in range(d):
-                hrep[j] ^= v[k, j]
-        b >>= np.uint64(1)
-        k += 1
+    _first_h(i, low, v, hrep, d)
     t = np.int64(i & np.uint64(span - 1))
     r = lo
     while True:
         stop = r + span - t
         stop = hi if hi < stop else stop
         size = (stop - r) * d
-        filled = d
-        while filled < size:  # h over every row of the block: the loop below is flat
-            more = filled if filled < size - filled else size - filled
-            copy, done = hrep[filled:filled + more], hrep[:more]  # views: vectorized
-            for q in range(more):
-                copy[q] = done[q]
-            filled += more
+        _repeat_h(hrep, d, size)  # h on every row of the block: the loop below is flat
         dst = flat[r * d:stop * d]  # views: indices from 0, which LLVM sees are in range
         src = table[t * d:t * d + size]
         for q in range(size):
@@ -236,12 +260,7 @@ def _linear_rows(lo, hi, start, v, w, table, shift, hrep, flat):
         r = stop
         if r >= hi:
             break
-        c = trailing_zeros(start + np.uint64(r))  # >= low: the block is aligned
-        for j in range(d):
-            hrep[j] ^= w[c, j]
-        if low > 0:  # w[c] ^ w[low - 1] = v_low ^ ... ^ v_c
-            for j in range(d):
-                hrep[j] ^= w[low - 1, j]
+        _next_h(start + np.uint64(r), low, w, hrep, d)
         t = 0
 
 
@@ -256,27 +275,14 @@ def _owen_rows(lo, hi, start, v, w, table, shift, hrep, flat, keys):
     i = start + np.uint64(lo)
     for j in range(d):
         hrep[j] = shift[j]
-    b = i >> np.uint64(low)
-    k = low
-    while b != np.uint64(0):
-        if b & np.uint64(1):
-            for j in range(d):
-                hrep[j] ^= v[k, j]
-        b >>= np.uint64(1)
-        k += 1
+    _first_h(i, low, v, hrep, d)
     t = np.int64(i & np.uint64(span - 1))
     r = lo
     while True:
         stop = r + span - t
         stop = hi if hi < stop else stop
         size = (stop - r) * d
-        filled = d
-        while filled < size:  # h over every row of the block: the loop below is flat
-            more = filled if filled < size - filled else size - filled
-            copy, done = hrep[filled:filled + more], hrep[:more]  # views: vectorized
-            for q in range(more):
-                copy[q] = done[q]
-            filled += more
+        _repeat_h(hrep, d, size)  # h on every row of the block: the loop below is flat
         dst = flat[r * d:stop * d]  # views: indices from 0, which LLVM sees are in range
         src = table[t * d:t * d + size]
         for q in range(size):
@@ -284,12 +290,7 @@ def _owen_rows(lo, hi, start, v, w, table, shift, hrep, flat, keys):
         r = stop
         if r >= hi:
             break
-        c = trailing_zeros(start + np.uint64(r))  # >= low: the block is aligned
-        for j in range(d):
-            hrep[j] ^= w[c, j]
-        if low > 0:  # w[c] ^ w[low - 1] = v_low ^ ... ^ v_c
-            for j in range(d):
-                hrep[j] ^= w[low - 1, j]
+        _next_h(start + np.uint64(r), low, w, hrep, d)
         t = 0
 
 
