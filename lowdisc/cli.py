@@ -39,9 +39,14 @@ from .files import (
 __all__ = ["main", "METHODS", "SCRAMBLE_CHOICES", "RANDOMIZE_CHOICES"]
 
 #: The constructions ``lowdisc points`` makes.
-METHODS = ("halton", "hammersley", "fibonacci", "lattice", "korobov", "random", "lhs")
-#: Values of ``--scramble`` (Halton and Hammersley only); "none" is no scrambling.
-SCRAMBLE_CHOICES = ("none", "faure", "random", "owen")
+METHODS = ("halton", "hammersley", "sobol", "fibonacci", "lattice", "korobov", "random",
+           "lhs")
+#: Values of ``--scramble``, by the methods that take it; "none" is no scrambling.
+SCRAMBLES_OF = {"halton": ("none", "faure", "random", "owen"),
+                "hammersley": ("none", "faure", "random", "owen"),
+                "sobol": ("none", "shift", "lms", "owen")}
+#: Every value of ``--scramble``.
+SCRAMBLE_CHOICES = ("none", "faure", "random", "owen", "shift", "lms")
 #: Values of ``--randomize``, applied to any construction.
 RANDOMIZE_CHOICES = ("none", "cranley-patterson", "digital-shift", "owen")
 
@@ -59,6 +64,8 @@ _METHOD_HELP = """\
 methods:
   halton       the Halton sequence, points START .. START+N-1 (coordinate j: base p_j)
   hammersley   the N-point Hammersley set (i/N, then radical inverses in 2, 3, 5, ...)
+  sobol        the Sobol' sequence (Joe and Kuo's direction numbers), points START ..
+               START+N-1; D <= 21201
   fibonacci    the Fibonacci lattice; N must be a Fibonacci number (>= 2) and D = 2
   lattice      a rank-1 lattice whose generating vector is found by a component-by-
                component search (fast for prime N; a composite N must be <= 16384)
@@ -104,9 +111,11 @@ def _parser() -> argparse.ArgumentParser:
                           "faure (Faure's deterministic permutations, the paper's "
                           "'scrambled Halton'), random (random digit permutations, "
                           "keyed by --seed) or owen (nested uniform scrambling, keyed by "
-                          "--seed)")
+                          "--seed); of sobol: none (default), shift (a random digital "
+                          "shift), lms (a random linear matrix scramble and a shift, "
+                          "scipy's scramble=True) or owen, keyed by --seed")
     pts.add_argument("--start", type=int, default=None, metavar="I",
-                     help="halton only: index of the first point (default 0)")
+                     help="halton and sobol: index of the first point (default 0)")
     pts.add_argument("--a", type=int, default=None, metavar="A",
                      help="korobov only: the multiplier, 1 <= A < N and coprime to N")
     pts.add_argument("--randomize", choices=RANDOMIZE_CHOICES, default="none", metavar="R",
@@ -174,11 +183,14 @@ def _output_kind(out: str) -> str:
 
 def _check_options(args) -> None:
     method = args.method
-    if args.scramble is not None and method not in ("halton", "hammersley"):
-        raise UsageError(f"--scramble applies to halton and hammersley, not {method}; "
-                         f"use --randomize to randomize a {method} set")
-    if args.start is not None and method != "halton":
-        raise UsageError(f"--start applies to halton only, not {method}")
+    if args.scramble is not None and method not in SCRAMBLES_OF:
+        raise UsageError(f"--scramble applies to halton, hammersley and sobol, not "
+                         f"{method}; use --randomize to randomize a {method} set")
+    if args.scramble is not None and args.scramble not in SCRAMBLES_OF[method]:
+        raise UsageError(f"--scramble {args.scramble} is not a scramble of {method}; it "
+                         f"takes one of {', '.join(SCRAMBLES_OF[method])}")
+    if args.start is not None and method not in ("halton", "sobol"):
+        raise UsageError(f"--start applies to halton and sobol only, not {method}")
     if method == "korobov" and args.a is None:
         raise UsageError("korobov needs --a A, a multiplier coprime to N (or use 'lattice' "
                          "for a searched generating vector)")
@@ -256,6 +268,8 @@ def _construct(args, seed):
         return lowdisc.halton(n, d, start=args.start or 0, scramble=scramble, seed=seed)
     if method == "hammersley":
         return lowdisc.hammersley(n, d, scramble=scramble, seed=seed)
+    if method == "sobol":
+        return lowdisc.sobol(n, d, start=args.start or 0, scramble=scramble, seed=seed)
     if method == "fibonacci":
         from .lattices import fibonacci
 
@@ -362,7 +376,7 @@ def _points(args) -> None:
         raise UsageError(f"-d must be at least 1; got {args.d}")
     kind = _output_kind(args.out)
     _check_options(args)
-    scrambled = args.scramble in ("random", "owen")
+    scrambled = args.scramble not in (None, "none", "faure")
     needs_seed = args.method in ("random", "lhs") or scrambled or args.randomize != "none"
     seed, drawn = _resolve_seed(args, needs_seed)
     randomize = _Randomizer(args.randomize, seed, args.d)
