@@ -59,16 +59,41 @@ def test_all_21201_dimensions_equal_scipy_as_a_set():
     np.testing.assert_array_equal(x[_gray(4)], ref)
 
 
-def test_direction_numbers_equal_scipys_in_all_64_digits():
-    # The points above use direction numbers 0..13 only; digits and numbers past 32
-    # (indices past 2**32) are checked against scipy's own 64-bit initialisation.
-    sobol_module = pytest.importorskip("scipy.stats._sobol")
-    if not hasattr(sobol_module, "_initialize_v"):
-        pytest.skip("scipy no longer exposes _initialize_v")
+def _bratley_fox(poly: int, m_init: list[int], bits: int = 64) -> list[int]:
+    """Direction numbers of one dimension in plain Python integers, straight from the
+    recurrence m_k = 2 a_1 m_{k-1} ^ 4 a_2 m_{k-2} ^ ... ^ 2^s m_{k-s} ^ m_{k-s}, as words
+    with binary digit 1/2 in bit ``bits - 1``."""
+    s = poly.bit_length() - 1
+    m = list(m_init[:s])
+    for k in range(s, bits):
+        val = m[k - s] ^ (m[k - s] << s)
+        for q in range(1, s):
+            if (poly >> (s - q)) & 1:
+                val ^= m[k - q] << q
+        m.append(val)
+    return [mk << (bits - 1 - k) for k, mk in enumerate(m)]
+
+
+def test_direction_numbers_follow_the_recurrence_in_all_64_digits():
+    # The points above use direction numbers 0..13 only; all 64, whose digits past 32
+    # only indices past 2**32 reach, are checked against an independent plain-Python
+    # recurrence on Joe and Kuo's table for a spread of dimensions (all 21201 in pure
+    # Python would take minutes), and against scipy's own 64-bit initialisation for
+    # every dimension where this scipy has it (a private function).
+    from lowdisc.sobol import _joe_kuo
+
     v, _ = direction_numbers(MAX_DIMENSION)
-    ref = np.zeros((MAX_DIMENSION, 64), np.uint64)
-    sobol_module._initialize_v(ref, dim=MAX_DIMENSION, bits=64)
-    np.testing.assert_array_equal(v, ref.T)
+    poly, vinit = _joe_kuo()
+    assert [int(x) for x in v[:, 0]] == [1 << (63 - k) for k in range(64)]  # van der Corput
+    for j in [*range(1, 60), *range(60, MAX_DIMENSION, 997), MAX_DIMENSION - 1]:
+        want = _bratley_fox(int(poly[j]), [int(x) for x in vinit[j]])
+        assert [int(x) for x in v[:, j]] == want, j
+    import scipy.stats._sobol as scipy_sobol
+
+    if hasattr(scipy_sobol, "_initialize_v"):
+        ref = np.zeros((MAX_DIMENSION, 64), np.uint64)
+        scipy_sobol._initialize_v(ref, dim=MAX_DIMENSION, bits=64)
+        np.testing.assert_array_equal(v, ref.T)
 
 
 def test_first_points_and_the_last_index():
