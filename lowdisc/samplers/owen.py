@@ -28,7 +28,7 @@ from .._threads import run_chunks
 from ..owen import lk_scramble, reverse32
 from ._base import Sampler, chunk_rows
 
-__all__ = ["OwenSampler"]
+__all__ = ["OwenSampler", "sobol2_word"]
 
 _TWO_M53 = 2.0**-53
 _LOW21 = np.uint64((1 << 21) - 1)
@@ -56,6 +56,20 @@ def _scrambled_unit(reversed_word, seed, low):
     return np.float64((top << np.uint64(21)) | low) * _TWO_M53
 
 
+@jit(inline="always")
+def sobol2_word(i, directions):
+    """The XOR of ``directions[b]`` over the set bits b of ``i``: the second Sobol'
+    dimension's word of index ``i`` in the order ``directions`` are stored in."""
+    y = np.uint64(0)
+    bit = 0
+    while i > 0:
+        if i & 1:
+            y ^= directions[bit]
+        i >>= 1
+        bit += 1
+    return y
+
+
 @jit
 def _owen_rows(lo, hi, key, m, directions, pixel, index, out):
     d = out.shape[1]
@@ -74,14 +88,7 @@ def _owen_rows(lo, hi, key, m, directions, pixel, index, out):
             # van der Corput: the reversed word of phi_2(i) is i itself.
             out[r, 2 * g] = _scrambled_unit(np.uint64(i), seeds, low >> np.uint64(43))
             if 2 * g + 1 < d:
-                y = np.uint64(0)
-                bit = 0
-                k = i
-                while k > 0:
-                    if k & 1:
-                        y ^= directions[bit]
-                    k >>= 1
-                    bit += 1
+                y = sobol2_word(i, directions)
                 out[r, 2 * g + 1] = _scrambled_unit(y, seeds >> np.uint64(32),
                                                     low & _LOW21)
 

@@ -51,7 +51,7 @@ from .._threads import run_chunks
 from .._validate import as_choice
 from ..owen import lk_scramble, reverse32
 from ._base import Sampler, chunk_rows
-from .owen import _SEEDS, _SOBOL2_REVERSED, _owen_rows
+from .owen import _SEEDS, _SOBOL2_REVERSED, _owen_rows, sobol2_word
 
 __all__ = ["PaddedSobolSampler", "RANDOMIZATIONS"]
 
@@ -95,14 +95,7 @@ def _linear_rows(lo, hi, key, m, mask, directions, pixel, index, out):
             x = reverse32(np.uint64(i)) << np.uint64(21)
             out[r, 2 * g] = np.float64(x ^ (shift >> np.uint64(11))) * _TWO_M53
             if 2 * g + 1 < d:
-                y = np.uint64(0)
-                bit = 0
-                k = i
-                while k > 0:
-                    if k & 1:
-                        y ^= directions[bit]
-                    k >>= 1
-                    bit += 1
+                y = sobol2_word(i, directions)
                 shift = mix64(gk ^ _SHIFT_Y) & mask
                 out[r, 2 * g + 1] = (np.float64((y << np.uint64(21)) ^ (shift >> np.uint64(11)))
                                      * _TWO_M53)
@@ -124,14 +117,7 @@ def _fast_owen_rows(lo, hi, key, m, directions, pixel, index, out):
             # the reversed word of phi_2(i) is i itself; directions are stored reversed
             out[r, 2 * g] = np.float64(reverse32(lk_scramble(np.uint64(i), seeds))) * _TWO_M32
             if 2 * g + 1 < d:
-                y = np.uint64(0)
-                bit = 0
-                k = i
-                while k > 0:
-                    if k & 1:
-                        y ^= directions[bit]
-                    k >>= 1
-                    bit += 1
+                y = sobol2_word(i, directions)
                 out[r, 2 * g + 1] = (np.float64(reverse32(lk_scramble(y, seeds >> np.uint64(32))))
                                      * _TWO_M32)
 
