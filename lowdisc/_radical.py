@@ -14,14 +14,16 @@ A digit permutation that moves 0 turns the infinite run of leading zero digits i
 non-zero tail ``sum sigma_k(0) b^(-k-1)``; it is summed until it falls below float64
 resolution, and every output is clamped to ``1 - 2**-53`` so that no value rounds to 1.
 
-Row-by-row generation keeps, for every dimension, the digits of the current index and
-the integer ``N``, and updates them incrementally — no division by a variable base in
-the inner loop. The lowest ``L`` digits are folded into one block table
+Row-by-row generation folds the lowest ``L`` digits into one block table
 ``NL[x] = sum_{k<L} sigma_k(x_k) b^(K-1-k)`` of ``B = b^L`` entries (``B`` up to 8192,
 or ``b`` for large bases), so that ``N = NL[i mod B] + NH`` where the high part ``NH``
-changes only once every ``B`` indices: the amortised cost per coordinate is one table
-load, one integer add and one float multiply-add. Dimensions whose tables would exceed
-the memory budget (thousands of large bases) update digit 0 directly instead.
+and the tail change only once every ``B`` indices. :func:`block_tables` builds, per
+dimension, NL and the high parts and tails of every block the rows touch (one after
+another by a carry, as a counter counts); :func:`table_rows` then costs one table load,
+two adds and one multiply per coordinate, and holds no digit permutation at all: one
+compiled kernel serves plain, Faure-scrambled and randomly scrambled sets. Dimensions
+whose tables would exceed the memory budget (thousands of large bases) update digit 0
+directly instead (:func:`direct_rows`).
 
 Output is produced in tiles of 64 to 512 rows: each dimension's column of the tile is a run of
 its table (a vectorised loop), and the tile is then written out row by row, so that both
@@ -31,7 +33,8 @@ Digit permutations are an argument ``digits`` whose type selects the permutation
 (:mod:`lowdisc._radical_digits`): a table per dimension (Faure's, a user's or the identity,
 or Faure's recursion for bases whose tables would be too large to keep), or a keyed
 pseudo-random permutation per digit position (Kensler's hash, no memory). Every kernel
-is compiled once per permutation it is called with, and holds that one's code alone.
+that takes it is compiled once per permutation it is called with, and holds that one's
+code alone.
 
 Kernels are serial and fill ``[lo, hi)`` (rows, points, or the columns of
 :func:`block_tables`); :func:`lowdisc._threads.run_chunks` threads them. Every value
@@ -41,13 +44,15 @@ Start-up cost (numbers: CPU seconds of a cold compile on the shared 2-core machi
 ``halton(1024, 8, scramble="faure")``). The former single ``parallel=True`` rows kernel
 with every permutation mode and large inlined helpers cost about 28 s (rows kernel 18-24
 s, block tables 9-12 s, ``_carry`` twice for two signatures). Serial kernels with
-ordinary calls bring it to about 4-5 s; what is left is mostly LLVM time of
-:func:`table_rows` (about 1.5 s, with its callees linked in and optimised again) and
-about 0.2-0.7 s for each separately compiled helper (``tail``, ``_carry``,
-``_init_state``, ``_put_rows``, :func:`block_tables`). Hence: helpers of a few lines are
-inlined, the rest are called; :func:`direct_rows` is a kernel of its own, compiled only
-when some column has no block table; and every call passes int64 variables, never a
-literal, so that each helper keeps one signature.
+ordinary calls bring it to about 3-4 s, nearly all of it the volume of code typed,
+lowered and optimised (a helper compiled on its own adds only some 0.05 s of fixed
+cost, and inlining the single-site helpers changed nothing measurable). Keeping the
+permutation out of :func:`table_rows` did not shrink a single first call, but a
+process that asks for a second scrambling compiles only :func:`block_tables` and its
+helpers again (faure then random: about 7.3 s against 8.7 s). Hence: helpers of a few
+lines are inlined, the rest are called; :func:`direct_rows` is a kernel of its own,
+compiled only when some column has no block table; and every call passes int64
+variables, never a literal, so that each helper keeps one signature.
 """
 
 from __future__ import annotations
@@ -145,14 +150,19 @@ def _digit_row(digits, j, b, k, w, row, o, scratch):
 
 
 @jit
-def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl):
-    """The block tables NL of columns ``lo <= j < hi`` (those with ``ls[j] > 0``), each
-    written to ``nl[toffs[j]:]`` (integers below 2**53, exact in float64).
+def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl, first, hoffs, nh, th):
+    """The block tables of columns ``lo <= j < hi`` (those with ``ls[j] > 0``): the low
+    digits' table NL at ``nl[toffs[j]:]``, and the high parts of the blocks the rows
+    need, ``nh`` (NH, an integer below 2**53, exact in float64) and ``th`` (the tail) at
+    ``hoffs[j]:hoffs[j + 1]``, for the blocks ``first[j], first[j] + 1, ...``.
 
-    Built as a Kronecker sum, digit by digit from the highest block digit down, so each
-    table costs O(B) additions and O(L b) permutation evaluations.
+    NL is built as a Kronecker sum, digit by digit from the highest block digit down, so
+    each table costs O(B) additions and O(L b) permutation evaluations. The high parts
+    follow one another by a carry into digit L, as a counter does: O(1) permutations per
+    block on average.
     """
-    scratch = np.empty(128, np.int64)
+    buf = np.empty(256, np.int64)
+    dig, pd, scratch = buf[0:64], buf[64:128], buf[128:256]
     for j in range(lo, hi):
         L = ls[j]
         if L == 0:
@@ -163,6 +173,7 @@ def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl):
         w = np.int64(1)  # not the literal 1: _digit_row keeps one signature
         for _ in range(K - L):
             w *= b
+        w_high = w // b  # the weight of digit L, the lowest one of NH
         # Position L-1 first: its weight is b^(K-L).
         _digit_row(digits, j, b, L - 1, w, nl, o, scratch)
         length = b
@@ -176,81 +187,62 @@ def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl):
                 for a in range(b - 1, -1, -1):
                     nl[o + a + b * x] = base_val + row[a]
             length *= b
+        # The first block's first index has zero low digits: N = NL[0] + NH.
+        n_int, q = _init_state(first[j] * length, b, K, digits, j, dig, pd, scratch)
+        n_high = n_int - np.int64(nl[o])
+        tl = tail(q, b, K, digits, j, scratch)
+        for c in range(hoffs[j], hoffs[j + 1]):
+            nh[c] = n_high
+            th[c] = tl
+            dn, wrapped = _carry(L, w_high, b, K, digits, j, dig, pd, scratch)
+            n_high += dn
+            if wrapped:
+                q += 1
+                tl = tail(q, b, K, digits, j, scratch)
 
 
 @jit
-def table_rows(r0, r1, start, nb, bases, ks, inv_bk, digits, ls, toffs, nl, out, col0,
-               hammersley_n):
-    """Fill ``out[r, col0 + j]`` with phi_{bases[j]} of index ``start + r`` for the rows
-    ``r0 <= r < r1`` and the columns ``j < nb``, which have block tables.
+def table_rows(r0, r1, start, nb, sizes, inv_bk, toffs, nl, first, hoffs, nh, th, out,
+               col0, hammersley_n):
+    """Fill ``out[r, col0 + j]`` with the radical inverse of index ``start + r`` in
+    column j's base for the rows ``r0 <= r < r1`` and the columns ``j < nb``, from the
+    tables of :func:`block_tables` (``sizes[j]`` entries in NL): NL of the low digits,
+    plus the block's high part NH, plus its tail.
 
-    Column j's digits are permuted by ``digits`` (see :mod:`lowdisc._radical_digits`).
-    ``ls[j] > 0`` is the number of digits folded into the block table at ``nl[toffs[j]:]``.
-    When ``hammersley_n > 0``, column ``col0 - 1`` is set to ``(start + r) / hammersley_n``
+    The permutation is all in the tables, so one compiled kernel serves every one. When
+    ``hammersley_n > 0``, column ``col0 - 1`` is set to ``(start + r) / hammersley_n``
     (``start + n <= hammersley_n < 2**51``).
     """
     hn_f = float(hammersley_n)
     inv_hn = 1.0 / hn_f if hammersley_n > 0 else 0.0
-    scratch = np.empty(128, np.int64)
-    dig = np.empty((nb, _MAX_DIGITS), np.int64)
-    pd = np.empty((nb, _MAX_DIGITS), np.int64)
-    num = np.empty(nb, np.int64)
-    qs = np.empty(nb, np.int64)
-    tails = np.empty(nb)
-    w0 = np.empty(nb, np.int64)
-    # Hot-loop state: the index of the current table entry and the high part NH (exact
-    # in float64). The sum NL + NH is exact, so adding the tail afterwards rounds exactly
-    # as the direct path does: values do not depend on how many digits a table holds.
-    cur = np.empty(nb, np.int64)
-    end = np.empty(nb, np.int64)
-    hi = np.empty(nb)
-    for j in range(nb):
-        b = bases[j]
-        num[j], qs[j] = _init_state(start + r0, b, ks[j], digits, j, dig[j], pd[j], scratch)
-        tails[j] = tail(qs[j], b, ks[j], digits, j, scratch)
-        w = 1
-        for _ in range(ks[j] - 1 - ls[j]):
-            w *= b
-        w0[j] = w  # weight of the lowest digit not in the block table
-        bb = 1
-        p = 0
-        for k in range(ls[j] - 1, -1, -1):
-            p = p * b + dig[j, k]
-            bb *= b
-        cur[j] = toffs[j] + p
-        end[j] = toffs[j] + bb
-        num[j] -= np.int64(nl[toffs[j] + p])  # keep only the high part NH
-        hi[j] = num[j]
     rows_t = _tile_rows(nb)
     # With a Hammersley column it is the tile's first row (in the first group).
     hm = 1 if hammersley_n > 0 else 0
     tile = np.empty((min(nb, _GROUP) + hm, rows_t + _TILE_PAD))
     for t0 in range(r0, r1, rows_t):
         m = min(rows_t, r1 - t0)
+        i0 = start + t0
         for j0 in range(0, nb, _GROUP):
             g = min(_GROUP, nb - j0)
             h0 = hm if j0 == 0 else 0
             if h0:
                 for k in range(np.uint64(m)):
-                    tile[0, k] = int_ratio(np.uint64(start + t0) + k, hn_f, inv_hn)
+                    tile[0, k] = int_ratio(np.uint64(i0) + k, hn_f, inv_hn)
             for jj in range(g):
                 j = j0 + jj
-                t = cur[j]
+                size = sizes[j]
+                q = i0 // size
+                p = i0 - q * size
+                c = hoffs[j] + q - first[j]
                 k = 0
                 while k < m:
                     # up to the end of the block, a run of the table plus a constant
-                    seg = min(m - k, end[j] - t)
-                    _table_run(tile, jj + h0, k, nl, t, seg, hi[j], tails[j], inv_bk[j])
+                    seg = min(m - k, size - p)
+                    _table_run(tile, jj + h0, k, nl, toffs[j] + p, seg, nh[c], th[c],
+                               inv_bk[j])
                     k += seg
-                    t += seg
-                    if t == end[j]:
-                        # Advancing past the chunk's last row is harmless: the state
-                        # is dropped with the chunk.
-                        t = toffs[j]
-                        _carry(j, ls[j], bases[j], ks[j], digits, dig, pd, num, qs, tails,
-                               w0, scratch)
-                        hi[j] = num[j]
-                cur[j] = t
+                    p = 0
+                    c += 1
             _put_rows(tile, g + h0, m, out, t0, col0 + j0 - h0)
 
 
@@ -295,7 +287,7 @@ def direct_rows(r0, r1, start, nb, bases, ks, inv_bk, digits, out, col0):
             else:
                 dig[j, 0] = d0[j]
                 pd[j, 0] = p0[j]
-                _carry(j, np.int64(0), b, ks[j], digits, dig, pd, num, qs, tails, w0, scratch)
+                _wrap_digit0(j, b, ks[j], digits, dig, pd, num, qs, tails, w0, scratch)
                 d0[j] = dig[j, 0]
                 p0[j] = pd[j, 0]
 
@@ -348,23 +340,35 @@ def _put_rows(tile, g, m, out, t0, c0):
 
 
 @jit(python=False)
-def _carry(j, k, b, K, digits, dig, pd, num, qs, tails, w0, scratch):
-    """Add one at digit position ``k`` (all lower digits have just wrapped to zero)."""
-    w = w0[j]
+def _wrap_digit0(j, b, K, digits, dig, pd, num, qs, tails, w0, scratch):
+    """:func:`direct_rows`' carry out of digit 0 of column ``j``: a call of its own, so
+    that its row loop stays as lean as the common case."""
+    dn, wrapped = _carry(np.int64(0), w0[j], b, K, digits, j, dig[j], pd[j], scratch)
+    num[j] += dn
+    if wrapped:
+        qs[j] += 1
+        tails[j] = tail(qs[j], b, K, digits, j, scratch)
+
+
+@jit(python=False)
+def _carry(k, w, b, K, digits, j, dig, pd, scratch):
+    """Add one at digit position ``k < K`` of an index's low part, all digits below it
+    having just wrapped to zero (``w = b^(K-1-k)``, the position's weight in N): update
+    the digits ``dig`` and their permuted values ``pd``, and return the change of N and
+    whether the low part wrapped around (the high part q then grows by one)."""
+    dn = np.int64(0)
     while k < K:
-        a = dig[j, k] + 1
+        a = dig[k] + 1
         if a < b:
             s = sigma(digits, j, b, a, k, scratch)
-            num[j] += (s - pd[j, k]) * w
-            dig[j, k] = a
-            pd[j, k] = s
-            return
+            dn += (s - pd[k]) * w
+            dig[k] = a
+            pd[k] = s
+            return dn, False
         s = sigma(digits, j, b, np.int64(0), k, scratch)
-        num[j] += (s - pd[j, k]) * w
-        dig[j, k] = 0
-        pd[j, k] = s
+        dn += (s - pd[k]) * w
+        dig[k] = 0
+        pd[k] = s
         w //= b
         k += 1
-    # The low part wrapped around: the high part q grows by one.
-    qs[j] += 1
-    tails[j] = tail(qs[j], b, K, digits, j, scratch)
+    return dn, True

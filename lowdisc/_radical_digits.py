@@ -21,14 +21,13 @@ alone (rule 3 of :mod:`lowdisc._jit`): a Faure-scrambled Halton set never compil
 hashed permutation (about 0.6 s of LLVM time on its own). The type is fixed per mode, so
 each kernel has one signature per mode.
 
-Plain sets hand the block-table kernels (:func:`~lowdisc._radical.block_tables` and
-:func:`~lowdisc._radical.table_rows`, most of a first call's compile) the identity as a
-table, so a plain set after a Faure-scrambled one (the README's first lines) compiles
-nothing new there: those kernels read the permutation only to build the tables and on
-carries, and ran plain sets at 2^14 x 256 within 3-5 % of their own specialisation's
-speed. The direct kernel permutes every coordinate it writes, and a lookup there cost
-20 % at d = 5000 (a branch on a negative offset, as the identity, 3.5x), so it is given
-``None``, compiled only when some column has no table.
+Plain sets hand :func:`~lowdisc._radical.block_tables` (which builds the tables the rows
+are read from; :func:`~lowdisc._radical.table_rows` takes no permutation at all) the
+identity as a table, so a plain set after a Faure-scrambled one (the README's first lines)
+compiles nothing new: the permutation is read only to build the tables and to carry from
+one block to the next. The direct kernel permutes every coordinate it writes, and a
+lookup there cost 20 % at d = 5000 (a branch on a negative offset, as the identity,
+3.5x), so it is given ``None``, compiled only when some column has no table.
 """
 
 from __future__ import annotations

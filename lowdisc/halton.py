@@ -158,12 +158,21 @@ def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
     digits = _digits(digits, key)
     ls, toffs, size = _block_digits(bases, n)
     nl = np.empty(max(size, 1))
-    run_chunks(_radical.block_tables, d_ri, _TABLE_DIMS, bases, ks, ls, toffs, digits, nl)
-    rows = max(_radical.CHUNK, _CHUNK_COORDS // d_ri)
     nb = int(np.argmin(ls)) if ls[-1] == 0 else d_ri  # the columns with tables, a prefix
+    sizes = bases[:nb] ** ls[:nb]
+    # The blocks the rows start + [0, n) touch, per column with a table.
+    first = np.zeros(d_ri, np.int64)
+    first[:nb] = start // sizes
+    hoffs = np.zeros(d_ri + 1, np.int64)
+    hoffs[1:nb + 1] = np.cumsum((start + n - 1) // sizes - first[:nb] + 1)
+    hoffs[nb + 1:] = hoffs[nb]
+    nh, th = np.empty(max(int(hoffs[-1]), 1)), np.empty(max(int(hoffs[-1]), 1))
+    run_chunks(_radical.block_tables, d_ri, _TABLE_DIMS, bases, ks, ls, toffs, digits, nl,
+               first, hoffs, nh, th)
+    rows = max(_radical.CHUNK, _CHUNK_COORDS // d_ri)
     if nb:
-        run_chunks(_radical.table_rows, n, rows, start, nb, bases, ks, inv, digits, ls, toffs,
-                   nl, out, col0, hammersley_n)
+        run_chunks(_radical.table_rows, n, rows, start, nb, sizes, inv, toffs, nl, first,
+                   hoffs, nh, th, out, col0, hammersley_n)
     elif hammersley_n:
         out[:, 0] = np.arange(start, start + n) / hammersley_n  # correctly rounded, as above
     if nb < d_ri:
