@@ -13,7 +13,11 @@ replications (``rqmc-padded``, m = 16):
   match the adaptive one's;
 - *half-buffer*: the heuristic of Blender Cycles (``stopping="half-buffer"``) at a few
   thresholds, interpolated to the adaptive render's spend: the error it reaches there,
-  with no coverage claimed.
+  with no coverage claimed;
+- *the bound*: what any per-pixel allocation within the same ``min_spp`` and budget
+  could save at best (:func:`allocation_bound`), from the per-pixel variances of the
+  uniform render at the budget: an oracle that knew every pixel's variance. It tells
+  how much of a target for the savings the scene allows at all.
 
 The relative error of a pixel is ``|Y - Y_master| / max(Y_master, floor)`` in luminance,
 with the renderer's floor (:data:`bdpt.adaptive.BLACK_LEVEL` times the master's mean).
@@ -27,13 +31,15 @@ import numpy as np
 
 from .grid import SamplerVariant, Task
 
-__all__ = ["SAMPLER", "adaptive_tasks", "adaptive_task", "analyse_adaptive"]
+__all__ = ["SAMPLER", "adaptive_tasks", "adaptive_task", "allocation_bound",
+           "allocation_saving", "analyse_adaptive"]
 
 #: The sampler of the study: the paper's padded replications of 16 points.
 SAMPLER = SamplerVariant.of("rqmc-padded", m=16)
 
 
-def adaptive_params(scene, mode, target, n, seed, size, code, master, min_spp) -> dict:
+def adaptive_params(scene, mode, target, n, seed, size, code, master, min_spp,
+                    budget) -> dict:
     """The params of one task of the study (``mode``: interval, half-buffer, uniform;
     ``n``: the budget, or a uniform render's spp)."""
     from .grid import SCENE_SETTINGS
@@ -41,7 +47,7 @@ def adaptive_params(scene, mode, target, n, seed, size, code, master, min_spp) -
     s = SCENE_SETTINGS[scene]
     return {"scene": scene, "sampler": SAMPLER.name, "sampler_params": SAMPLER.kwargs,
             "mode": mode, "target": None if target is None else float(target),
-            "n": int(n), "min_spp": int(min_spp), "seed": int(seed),
+            "n": int(n), "min_spp": int(min_spp), "budget": int(budget), "seed": int(seed),
             "width": int(size[0]), "height": int(size[1]), "kmax": s["kmax"],
             "light_tracing": s["light_tracing"], "code": code, "master": master}
 
@@ -64,7 +70,7 @@ def adaptive_tasks(setting, scenes, code, grid_master) -> list[Task]:
                 n *= 2
             for mode, target, n in runs:
                 p = adaptive_params(scene, mode, target, n, seed, size, code,
-                                    grid_master[scene], min(4 * m, budget))
+                                    grid_master[scene], min(4 * m, budget), budget)
                 label = f"{scene}-{mode}-{'' if target is None else f't{target:g}-'}n{n}-s{seed}"
                 out.append(Task("adaptive", p, label=label,
                                 cost=n * size[0] * size[1] * p["kmax"]))
@@ -98,6 +104,12 @@ def adaptive_task(params: dict, master: dict) -> dict:
     rel = np.abs(y - ym) / np.maximum(np.abs(ym), floor)
     out = {"samples": samples, "mean_spp": samples / (p["width"] * p["height"]),
            "rel_median": float(np.median(rel)), "rel_p95": float(np.quantile(rel, 0.95))}
+    if p["mode"] == "uniform" and p["n"] == p["budget"] and res.stderr is not None:
+        # per-sample relative variance of each pixel's luminance; sum_k w_k se_k bounds
+        # the luminance's standard error from above (the channels' covariance is not kept)
+        se = np.nan_to_num(np.asarray(res.stderr, np.float64)) @ LUMINANCE
+        relvar = p["n"] * (se / np.maximum(np.abs(ym), floor)) ** 2
+        out["bound"] = allocation_bound(relvar.ravel(), p["min_spp"], p["budget"])
     if rel_err is not None and p["mode"] == "interval":
         half = rel_err * np.maximum(np.abs(y), BLACK_LEVEL * abs(float(y.mean())))
         out["coverage"] = float(np.mean(np.abs(y - ym) <= half))
@@ -117,6 +129,68 @@ def adaptive_task(params: dict, master: dict) -> dict:
 
 
 
+def _p95(relvar, n) -> float:
+    """The 95th percentile over pixels of relative errors ``sqrt(relvar / n) |Z|`` with
+    Z standard normal, one per pixel: the q at which the pixels' mean probability of an
+    error below q, ``mean(erf(q sqrt(n / relvar / 2)))``, is 0.95 (by bisection)."""
+    from scipy.special import erf
+
+    scale = np.sqrt(relvar / n)
+    lo, hi = 0.0, 4.0 * float(scale.max())
+    for _ in range(50):  # to 2**-50 of the bracket: far below any difference reported
+        q = 0.5 * (lo + hi)
+        with np.errstate(divide="ignore"):
+            share = np.mean(np.where(scale > 0, erf(q / (scale * math.sqrt(2.0))), 1.0))
+        lo, hi = (q, hi) if share < 0.95 else (lo, q)
+    return hi
+
+
+def allocation_bound(relvar, min_spp: int, max_spp: int) -> dict:
+    """The largest share of samples any per-pixel allocation of ``min_spp`` to
+    ``max_spp`` samples saves against a uniform render at equal 95th-percentile error,
+    for pixels of per-sample relative variances ``relvar`` known exactly.
+
+    The allocations are those that hold every pixel to one relative standard error ε
+    (``n_i = relvar_i / ε²``, clipped to the bounds: what a stopping rule that knew the
+    variances would do), over ε on a fine geometric grid; each pixel's error is normal.
+    A uniform render of n samples has the 95th percentile :func:`_p95` ``(relvar, n)``,
+    which falls as n^-1/2, so the n it needs for the allocation's error is closed-form.
+
+    Returns ``{"saved", "spp", "p95"}`` at the best ε: the share saved, the allocation's
+    mean spp and its 95th-percentile error.
+
+    Examples
+    --------
+    Pixels that are all alike leave nothing to save:
+
+    >>> b = allocation_bound(np.full(100, 0.5), 32, 512)
+    >>> abs(b["saved"]) < 1e-6
+    True
+    """
+    relvar = np.asarray(relvar, np.float64)
+    relvar = relvar[np.isfinite(relvar)]
+    if relvar.size == 0 or not relvar.max() > 0:
+        return {"saved": 0.0, "spp": float(min_spp), "p95": 0.0}
+    q1 = _p95(relvar, 1.0)
+    pos = relvar[relvar > 0]
+    # from every pixel at max_spp to every pixel at min_spp
+    eps = np.geomspace(math.sqrt(pos.min() / max_spp), math.sqrt(pos.max() / min_spp), 120)
+    return max((allocation_saving(relvar, e, min_spp, max_spp, q1) for e in eps),
+               key=lambda b: b["saved"])
+
+
+def allocation_saving(relvar, eps: float, min_spp, max_spp, q1=None) -> dict:
+    """The samples saved (``{"saved", "spp", "p95"}``) by the allocation that holds every
+    pixel to the relative standard error ``eps`` within ``min_spp`` to ``max_spp``, against
+    a uniform render at equal 95th-percentile error (see :func:`allocation_bound`; ``q1``:
+    the uniform render's p95 at one sample, ``_p95(relvar, 1)``, if known)."""
+    relvar = np.asarray(relvar, np.float64)
+    q1 = _p95(relvar, 1.0) if q1 is None else q1  # a uniform render's p95 at n: q1/sqrt(n)
+    n = np.clip(relvar / eps**2, min_spp, max_spp)
+    q = _p95(relvar, n)
+    return {"saved": 1.0 - float(n.mean()) / (q1 / q) ** 2, "spp": float(n.mean()), "p95": q}
+
+
 def collect_adaptive(store, tasks) -> list[dict]:
     """Flat records (scene, mode, target, n, seed, samples, errors, ...) of the stored
     tasks of the study."""
@@ -125,7 +199,8 @@ def collect_adaptive(store, tasks) -> list[dict]:
         rec = store.load(t)
         p = rec["params"]
         out.append({"scene": p["scene"], "mode": p["mode"], "target": p["target"],
-                     "n": p["n"], "seed": p["seed"], **rec["result"]})
+                     "n": p["n"], "seed": p["seed"], "min_spp": p["min_spp"],
+                     **rec["result"]})
     return out
 
 
@@ -164,7 +239,7 @@ def analyse_adaptive(records) -> dict:
         a = {"seeds": len(iv), "spp": _mean(iv, "mean_spp"), "p95": _mean(iv, "rel_p95"),
              "median": _mean(iv, "rel_median"), "coverage": _mean(iv, "coverage"),
              "converged": _mean(iv, "converged"), "target": iv[0]["target"],
-             "budget": iv[0]["n"]}
+             "budget": iv[0]["n"], "min_spp": iv[0].get("min_spp")}
         z = np.array([r["bias_z"] for r in iv])  # (seeds, 3)
         a["bias_z"] = (z.mean(axis=0) * math.sqrt(len(iv))).tolist()
         ns = sorted({r["n"] for r in rs if r["mode"] == "uniform"})
@@ -178,6 +253,10 @@ def analyse_adaptive(records) -> dict:
                                         np.log(np.array(ns, float)[order]))
             a["uniform_spp"], a["uniform_extrapolated"] = math.exp(logn), extra
             a["saved"] = 1.0 - a["spp"] / a["uniform_spp"]
+        bounds = [r["bound"] for r in rs if r["mode"] == "uniform" and r.get("bound")]
+        if bounds:
+            a["bound_saved"] = float(np.mean([b["saved"] for b in bounds]))
+            a["bound_p95"] = float(np.mean([b["p95"] for b in bounds]))
         hb = sorted({r["target"] for r in rs if r["mode"] == "half-buffer"})
         if hb:
             pts = sorted((_mean([r for r in rs if r["mode"] == "half-buffer"
@@ -208,19 +287,20 @@ def report_lines(analysis: dict) -> list[str]:
         "Cycles is read at the adaptive render's spend. Means over the seeds; coverage is "
         "the share of pixels whose master value lies inside their reported interval.", "",
         "| scene | seeds | adaptive spp (mean) | error p95 | error median | uniform spp "
-        "for equal p95 | samples saved | coverage | converged | half-buffer p95 at equal "
-        "spend | bias of the mean (z, RGB) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|"]
+        "for equal p95 | samples saved | best possible | coverage | converged | half-buffer "
+        "p95 at equal spend | bias of the mean (z, RGB) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for scene, a in analysis.items():
         uni = (f"{a['uniform_spp']:.0f}" + (" (extrap.)" if a["uniform_extrapolated"] else "")
                if "uniform_spp" in a else "—")
         saved = f"{100 * a['saved']:.0f} %" if "saved" in a else "—"
+        bound = f"{100 * a['bound_saved']:.0f} %" if "bound_saved" in a else "—"
         hb = (f"{100 * a['half_buffer_p95']:.1f} %"
               + (" (extrap.)" if a["half_buffer_extrapolated"] else "")
               if "half_buffer_p95" in a else "—")
         z = ", ".join(f"{v:+.1f}" for v in a["bias_z"])
         lines.append(f"| {scene} | {a['seeds']} | {a['spp']:.1f} | {100 * a['p95']:.1f} % | "
-                     f"{100 * a['median']:.1f} % | {uni} | {saved} | "
+                     f"{100 * a['median']:.1f} % | {uni} | {saved} | {bound} | "
                      f"{100 * a['coverage']:.1f} % | {100 * a['converged']:.0f} % | {hb} | "
                      f"{z} |")
     lines.append("")
@@ -237,6 +317,13 @@ def report_lines(analysis: dict) -> list[str]:
                        f"the adaptive render spends {100 * -a['saved']:.0f} % more (its "
                        "worst pixels, which set the 95th percentile, take the budget either "
                        "way)."))
+        if "bound_saved" in a:
+            txt += (f" No allocation of {a['min_spp']}–{a['budget']} spp per pixel could save "
+                    f"more than about {100 * a['bound_saved']:.0f} % here (at a "
+                    f"95th-percentile error of {100 * a['bound_p95']:.1f} %): the share an "
+                    "oracle knowing every pixel's variance (from the uniform render at the "
+                    "budget) saves at its best; the spread of the pixels' relative "
+                    "variances, not the stopping rule, sets it.")
         if "half_buffer_p95" in a:
             # a tenth apart or more counts as a difference: the p95 of 8 seeds moves by a
             # few per cent from seed to seed

@@ -8,7 +8,10 @@ import pytest
 from bdpt.experiments.adaptive import (
     SAMPLER,
     _extrapolated,
+    _p95,
     adaptive_tasks,
+    allocation_bound,
+    allocation_saving,
     analyse_adaptive,
     report_lines,
 )
@@ -96,3 +99,40 @@ def test_the_study_runs_in_the_pipeline(tmp_path, client):
     cov = float(cells[7].rstrip(" %"))
     assert 0 <= cov <= 100 and np.isfinite(cov)
 
+
+
+def test_p95_is_the_pooled_quantile_of_the_pixels_errors():
+    # independent reference: the 95th percentile of many simulated errors, pooled
+    rng = np.random.default_rng(5)
+    relvar = rng.gamma(0.5, 2.0, size=50)
+    n = rng.integers(16, 512, size=50).astype(float)
+    errors = np.sqrt(relvar / n) * np.abs(rng.standard_normal((40_000, 50)))
+    # 2 million draws: the empirical quantile is within about 0.3 % of the true one
+    assert _p95(relvar, n) == pytest.approx(np.quantile(errors, 0.95), rel=0.01)
+
+
+def test_an_allocation_without_clipping_saves_the_closed_form():
+    from scipy.optimize import brentq
+    from scipy.special import erf
+
+    # 90 pixels of relative variance 1 and 10 of 25, bounds too wide to clip: every
+    # allocation of one relative error eps has p95 = 1.96 eps and mean spp 3.4 / eps^2,
+    # and a uniform render's p95 at n is q1 / sqrt(n), so the saving is the same for
+    # every eps: 1 - 3.4 z^2 / q1^2
+    relvar = np.r_[np.ones(90), np.full(10, 25.0)]
+    z = brentq(lambda q: erf(q / math.sqrt(2)) - 0.95, 1, 3)
+    q1 = brentq(lambda q: 0.9 * erf(q / math.sqrt(2)) + 0.1 * erf(q / 5 / math.sqrt(2))
+                - 0.95, 1, 20)
+    for eps in (0.01, 0.1):
+        b = allocation_saving(relvar, eps, 1e-6, 1e9)
+        assert b["saved"] == pytest.approx(1 - 3.4 * z**2 / q1**2, rel=1e-6)
+        assert b["spp"] == pytest.approx(3.4 / eps**2) and b["p95"] == pytest.approx(z * eps)
+    # equal errors everywhere cost more than uniform here (the 10 noisy pixels take
+    # 25 times the samples, and the 95th percentile barely looks at them); capping them
+    # is what saves, and the bound, the best allocation over eps, finds it
+    assert 1 - 3.4 * z**2 / q1**2 < 0
+    best = allocation_bound(relvar, 16, 256)
+    capped = allocation_saving(relvar, 0.1, 16, 256)  # the noisy pixels at the cap
+    assert best["saved"] >= capped["saved"] > 0
+    # alike pixels leave nothing to save, whatever the bounds
+    assert abs(allocation_bound(np.full(30, 2.0), 16, 256)["saved"]) < 1e-6
