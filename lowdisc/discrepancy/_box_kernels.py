@@ -136,17 +136,20 @@ def _torus_from(xs, ys, i, best):
     return best
 
 
-def _start(xs, floor, circular):
-    # A point alone in a vanishing closed box gives 1/n; an empty strip its width.
-    return max(floor, 1.0 / xs.shape[0], _max_gap(xs, circular))
+def _start(xs, circular):
+    # A point alone in a vanishing closed box gives 1/n; an empty strip its width. (The
+    # star discrepancy, also a lower bound, pruned no more: 0-7 % either way at n = 300
+    # to 2,000, and its kernel would be compiled for nothing on a first call.)
+    return max(1.0 / xs.shape[0], _max_gap(xs, circular))
 
 
 @jit
 def extreme_starts(lo, hi, xs, ys, start):
-    """The best box over the x-runs starting at points lo..hi-1 (at least ``start``)."""
+    """The best box over the x-runs starting at points lo..hi-1 (at least ``start``);
+    each run is pruned by the best box of the runs before it."""
     best = start
     for i in range(lo, hi):
-        best = max(best, _extreme_from(xs, ys, i, start))
+        best = _extreme_from(xs, ys, i, best)
     return best
 
 
@@ -155,7 +158,7 @@ def torus_starts(lo, hi, xs, ys, start):
     """The best torus box over the circular x-runs starting at points lo..hi-1."""
     best = start
     for i in range(lo, hi):
-        best = max(best, _torus_from(xs, ys, i, start))
+        best = _torus_from(xs, ys, i, best)
     return best
 
 
@@ -171,13 +174,13 @@ def _over_starts(kernel, xs, ys, start, chunk):
                           threads=threads))
 
 
-def extreme2d(xs, ys, floor):
+def extreme2d(xs, ys):
     """Extreme discrepancy of points sorted by x (``xs`` ascending, ``ys`` alike)."""
     # The run from point i costs ~(n - i)**2: hand the starts out a few at a time.
-    return _over_starts(extreme_starts, xs, ys, _start(xs, floor, False), 4)
+    return _over_starts(extreme_starts, xs, ys, _start(xs, False), 4)
 
 
-def torus2d(xs, ys, floor):
+def torus2d(xs, ys):
     """Torus discrepancy of points sorted by x (``xs`` ascending, ``ys`` alike)."""
     # Every circular run costs about the same: a few starts per chunk.
-    return _over_starts(torus_starts, xs, ys, _start(xs, floor, True), 8)
+    return _over_starts(torus_starts, xs, ys, _start(xs, True), 8)

@@ -35,7 +35,12 @@ One kernel per metric. The metric is a compile-time constant: each entry
 (``pairs_centered``, ``point_sums_centered``, ...) passes its code to the shared
 bodies, which Numba then compiles for that code as a literal, and the overloads of
 ``_pair_factors`` and ``_point_factors`` hand over that metric's factors alone. A
-first call compiles the metric it asks for and nothing else.
+first call compiles the metric it asks for and nothing else. The shared bodies
+(``_block_pairs``, ``_point_sums``) are inlined into their one-line entries: compiled
+apart, each would be optimised and compiled once on its own and once more inside the
+entry it is linked into (a cold ``centered_l2`` took a median 3.3 s of CPU that way and
+2.6 s inlined, at the same speed after). The factors' overloads stay calls: inlined as
+well, the same first call took 3.9 s.
 """
 
 from __future__ import annotations
@@ -288,7 +293,7 @@ def _pair_factors_of(kind, xt, ah, al, side, i, j0, m, bh, bl):
 _BLOCK = 256
 
 
-@jit(python=False)
+@jit(inline="always")
 def _block_pairs(lo, hi, xt, ah, al, side, part_h, part_l, scratch, kind):
     # Units lo <= u < hi: column blocks u and nb - 1 - u. The terms (i, j), i < j, of a
     # block's columns c0 <= j < c1 are summed per column over the rows i: TwoSum on
@@ -452,7 +457,7 @@ def _point_factors_of(kind, x):
     return _chosen(kind, _POINT_FACTORS)
 
 
-@jit(python=False)
+@jit(inline="always")
 def _point_sums(x, kind):
     n, d = x.shape
     sh = 0.0

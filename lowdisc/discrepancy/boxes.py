@@ -6,7 +6,6 @@ import numpy as np
 
 from . import _box_kernels as K
 from ._common import as_sample, finish
-from ._star_kernels import star2d
 
 __all__ = ["extreme", "torus", "MAX_EXTREME_POINTS", "MAX_TORUS_POINTS"]
 
@@ -83,8 +82,7 @@ def extreme(x):
     values = []
     for p in sample:
         xs, ys = _sorted(p)
-        # Anchored boxes are boxes: the star discrepancy is a lower bound to start from.
-        values.append(float(K.extreme2d(xs, ys, star2d(p))))
+        values.append(float(K.extreme2d(xs, ys)))
     return finish(values, batched)
 
 
@@ -142,5 +140,5 @@ def torus(x):
     values = []
     for p in sample:
         xs, ys = _sorted(p)
-        values.append(float(K.torus2d(xs, ys, star2d(p))))
+        values.append(float(K.torus2d(xs, ys)))
     return finish(values, batched)
