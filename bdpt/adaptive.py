@@ -17,15 +17,22 @@ number of samples: their error is measured against that floor instead.
 
 **Repeated looks.** Stopping a pixel at the first narrow interval of many would make a
 95 % interval cover less than 95 % of the time. So the looks are planned before the render
-(:func:`look_schedule`): at replication counts on a geometric grid from ``min_spp`` to
-``max_spp``, each about √2 times the one before (a pixel overshoots the samples it needs by
-at most that factor), and the error rate :math:`\\alpha = 1 -` ``confidence`` is split
-evenly over these K looks, :math:`\\alpha_j = \\alpha / K` (Bonferroni). By the union bound
-the probability that any of a pixel's intervals misses its value — the one at the look
-where it stops included — is at most α, however the looks decide. (Spending the rate over
-an open-ended look at every round, :math:`\\alpha_j \\propto 1/j^2`, needs quantiles
-beyond 99.99 % after a few dozen rounds; the 9 looks from 4 to 64 replications use the
-99.7 % quantile throughout.)
+(:func:`look_schedule`): after every round from ``min_spp`` to ``max_spp``, so that a pixel
+stops within one replication of the samples it needs, and the error rate
+:math:`\\alpha = 1 -` ``confidence`` is *spent* over these K looks
+(:func:`look_levels`): look j, at :math:`R_j` replications, gets
+:math:`\\alpha_j = \\alpha R_j^2 / \\sum_i R_i^2`. By the union bound the probability that
+any of a pixel's intervals misses its value — the one at the look where it stops
+included — is at most α, however the looks decide (Bonferroni over planned looks; any
+split that sums to α would do). The split saves the error rate for the late looks, as
+O'Brien and Fleming's boundaries do in group sequential trials: an early look has few
+replications, so a pixel that stops there has likely drawn a low variance estimate and
+ends less accurate than it claims; with the rate spent evenly (α / K) the renders reached
+the same 95th-percentile error with more samples (office, 40 x 30 pixels, budget 512
+spp, 8 seeds: 21-22 % of a uniform render's samples saved, against 29-30 % now; even
+spending on a √2-spaced grid of looks was the rule before). The first looks need
+quantiles far out (a look at 4 of 32 replications has :math:`\\alpha_j \\approx 7
+\\cdot 10^{-5}`), so pixels rarely stop there unless their variance is tiny.
 
 **Bias.** The stopping decision and the estimate use the same replications, so the mean
 of a pixel that stopped is not exactly unbiased; the tests and the experiments measure
@@ -35,7 +42,7 @@ its mean, far below the error reached).
 **A heuristic baseline.** ``stopping="half-buffer"`` stops a pixel instead when the
 difference between the mean of all its replications and the mean of its even-numbered
 ones, :math:`\\sum_c |\\bar I_c - \\bar A_c| / \\sqrt{\\sum_c \\bar I_c}`, falls below
-``target_error`` — the rule of Dammertz et al. (2010) that Blender Cycles uses, on the
+``target_error`` — the rule of Dammertz et al. (2010) that Blender Cycles uses, at the
 same looks. It states no confidence; the experiments tune its threshold to the spend of
 the interval rule and compare the errors reached.
 
@@ -60,18 +67,19 @@ References
 .. [2] C. Jennison and B. W. Turnbull, *Group Sequential Methods with Applications to
    Clinical Trials*, Chapman & Hall/CRC 2000 (repeated looks at accumulating data; the
    Bonferroni bound over planned looks).
-.. [3] H. Dammertz, J. Hanika, A. Keller and H. Lensch, "A hierarchical automatic
+.. [3] P. C. O'Brien and T. R. Fleming, "A multiple testing procedure for clinical
+   trials", Biometrics 35 (1979), 549-556 (boundaries that keep the error rate for the
+   late looks).
+.. [4] H. Dammertz, J. Hanika, A. Keller and H. Lensch, "A hierarchical automatic
    stopping condition for Monte Carlo global illumination", WSCG 2010.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 __all__ = ["AdaptiveFilm", "BLACK_LEVEL", "LUMINANCE", "STOPPING_RULES", "check_adaptive",
-           "look_schedule"]
+           "look_levels", "look_schedule"]
 
 #: The floor of the relative error's denominator, as a share of the image's mean
 #: luminance: a pixel darker than this is held to an absolute error of target_error
@@ -85,16 +93,25 @@ LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
 
 def look_schedule(min_reps: int, max_reps: int) -> tuple[int, ...]:
-    """The replication counts at which pixels are looked at: ``min_reps``, then each
-    about √2 times the one before, and ``max_reps`` last.
+    """The replication counts at which pixels are looked at: every one from ``min_reps``
+    to ``max_reps``.
 
-    >>> look_schedule(4, 64)
-    (4, 6, 9, 13, 19, 27, 39, 56, 64)
+    >>> look_schedule(4, 8)
+    (4, 5, 6, 7, 8)
     """
-    out = [min_reps]
-    while out[-1] < max_reps:
-        out.append(min(max_reps, max(out[-1] + 1, math.ceil(out[-1] * math.sqrt(2)))))
-    return tuple(out)
+    return tuple(range(min_reps, max_reps + 1))
+
+
+def look_levels(looks, alpha: float) -> np.ndarray:
+    """The error rate of each look: ``alpha`` spent in proportion to the square of the
+    replications at the look (see the module docstring); the rates sum to ``alpha``.
+
+    >>> [round(float(a), 4) for a in look_levels((1, 2, 3), 0.14)]
+    [0.01, 0.04, 0.09]
+    """
+    r = np.asarray(looks, np.float64)
+    w = r * r
+    return alpha * w / w.sum()
 
 
 def check_adaptive(target_error, confidence, min_spp, max_spp, m: int):

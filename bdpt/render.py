@@ -35,7 +35,7 @@ from lowdisc._validate import check_output_size
 
 from . import embree
 from ._jit import bind
-from .adaptive import STOPPING_RULES, AdaptiveFilm, check_adaptive, look_schedule
+from .adaptive import STOPPING_RULES, AdaptiveFilm, check_adaptive, look_levels, look_schedule
 from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, resolve, scratch_size, slot_count
 from .dimensions import dims_needed
@@ -530,6 +530,7 @@ def _render_adaptive(tracer, plan, width, height, smp, seed, settings, progress,
     P = width * height
     film = AdaptiveFilm(width, height, m)
     looks = look_schedule(min_reps, max_reps)
+    levels = dict(zip(looks, look_levels(looks, alpha), strict=True))
     interrupted = out_of_time = False
     with Progress(P * smp.spp, label, "sample", enabled=progress) as bar:
         try:
@@ -551,9 +552,9 @@ def _render_adaptive(tracer, plan, width, height, smp, seed, settings, progress,
                     np.add.at(splat, to[hit], sp[hit])
                     bar.update(part.size)
                 film.commit(active, own, splat)
-                if k + 1 in looks and stopping == "interval":
-                    film.look(alpha / len(looks), target)  # Bonferroni over the looks
-                elif k + 1 in looks:
+                if k + 1 in levels and stopping == "interval":
+                    film.look(levels[k + 1], target)  # the rate spent at this look
+                elif k + 1 in levels:
                     film.look_half_buffer(target)
                 if deadline is not None and time.perf_counter() >= deadline:
                     out_of_time = k + 1 < max_reps and film.active.any()

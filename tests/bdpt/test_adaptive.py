@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from bdpt_testing import strategy_scene
 
 import bdpt
-from bdpt.adaptive import BLACK_LEVEL, LUMINANCE, look_schedule
+from bdpt.adaptive import BLACK_LEVEL, LUMINANCE, look_levels, look_schedule
 from bdpt.cli import main
 from bdpt.scenes.furnace import expected_radiance
 
@@ -27,14 +25,15 @@ def furnace():
     return bdpt.render("furnace", target_error=0.05, seed=1, **FURNACE)
 
 
-def test_look_schedule_is_geometric_and_ends_at_the_budget():
-    assert look_schedule(4, 64) == (4, 6, 9, 13, 19, 27, 39, 56, 64)
+def test_looks_come_after_every_round_and_spend_the_rate_late():
+    assert look_schedule(4, 8) == (4, 5, 6, 7, 8)
     assert look_schedule(2, 2) == (2,)
-    s = look_schedule(3, 1000)
-    assert s[0] == 3 and s[-1] == 1000
-    # each look about sqrt(2) times the one before: a pixel overshoots by at most that
-    assert all(a < b <= math.ceil(math.sqrt(2) * a) for a, b in zip(s[:-1], s[1:],
-                                                                     strict=True))
+    levels = look_levels(look_schedule(4, 32), 0.05)
+    # the rates sum to alpha (the union bound over the looks), each in proportion to the
+    # square of its replications
+    assert levels.sum() == pytest.approx(0.05)
+    assert levels[-1] / levels[0] == pytest.approx((32 / 4) ** 2)
+    assert np.all(np.diff(levels) > 0)
 
 
 def test_pixels_stop_at_the_target_or_the_budget(furnace):
