@@ -106,8 +106,8 @@ def look_levels(looks, alpha: float) -> np.ndarray:
     """The error rate of each look: ``alpha`` spent in proportion to the square of the
     replications at the look (see the module docstring); the rates sum to ``alpha``.
 
-    >>> [round(float(a), 4) for a in look_levels((1, 2, 3), 0.14)]
-    [0.01, 0.04, 0.09]
+    >>> tuple(round(float(a), 4) for a in look_levels((1, 2, 3), 0.14))
+    (0.01, 0.04, 0.09)
     """
     r = np.asarray(looks, np.float64)
     w = r * r
