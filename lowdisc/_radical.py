@@ -161,8 +161,8 @@ def block_tables(lo, hi, bases, ks, ls, toffs, digits, nl, first, hoffs, nh, th)
     follow one another by a carry into digit L, as a counter does: O(1) permutations per
     block on average.
     """
-    buf = np.empty(256, np.int64)
-    dig, pd, scratch = buf[0:64], buf[64:128], buf[128:256]
+    buf = np.empty(2 * _MAX_DIGITS + 128, np.int64)
+    dig, pd, scratch = buf[:_MAX_DIGITS], buf[_MAX_DIGITS:2 * _MAX_DIGITS], buf[2 * _MAX_DIGITS:]
     for j in range(lo, hi):
         L = ls[j]
         if L == 0:
@@ -209,7 +209,9 @@ def table_rows(r0, r1, start, nb, sizes, inv_bk, toffs, nl, first, hoffs, nh, th
     tables of :func:`block_tables` (``sizes[j]`` entries in NL): NL of the low digits,
     plus the block's high part NH, plus its tail.
 
-    The permutation is all in the tables, so one compiled kernel serves every one. When
+    The permutation is all in the tables, so one compiled kernel serves every one. NL + NH
+    is exact (integers below 2**53), so adding the tail afterwards rounds as the direct
+    path does: values do not depend on how many digits a table holds. When
     ``hammersley_n > 0``, column ``col0 - 1`` is set to ``(start + r) / hammersley_n``
     (``start + n <= hammersley_n < 2**51``).
     """
