@@ -14,10 +14,11 @@ replications (``rqmc-padded``, m = 16):
 - *half-buffer*: the heuristic of Blender Cycles (``stopping="half-buffer"``) at a few
   thresholds, interpolated to the adaptive render's spend: the error it reaches there,
   with no coverage claimed;
-- *the bound*: what any per-pixel allocation within the same ``min_spp`` and budget
-  could save at best (:func:`allocation_bound`), from the per-pixel variances of the
-  uniform render at the budget: an oracle that knew every pixel's variance. It tells
-  how much of a target for the savings the scene allows at all.
+- *the bound*: what an allocation holding every pixel to one relative error within the
+  same ``min_spp`` and budget (what a stopping rule aims at, here by an oracle that knew
+  every pixel's variance) could save at best (:func:`allocation_bound`), from the
+  per-pixel variances of the uniform render at the budget. It tells how much of a
+  target for the savings the scene allows a stopping rule at all.
 
 The relative error of a pixel is ``|Y - Y_master| / max(Y_master, floor)`` in luminance,
 with the renderer's floor (:data:`bdpt.adaptive.BLACK_LEVEL` times the master's mean).
@@ -146,13 +147,16 @@ def _p95(relvar, n) -> float:
 
 
 def allocation_bound(relvar, min_spp: int, max_spp: int) -> dict:
-    """The largest share of samples any per-pixel allocation of ``min_spp`` to
-    ``max_spp`` samples saves against a uniform render at equal 95th-percentile error,
-    for pixels of per-sample relative variances ``relvar`` known exactly.
+    """The largest share of samples an allocation of ``min_spp`` to ``max_spp`` samples
+    that holds every pixel to one relative error saves against a uniform render at equal
+    95th-percentile error, for pixels of per-sample relative variances ``relvar`` known
+    exactly.
 
-    The allocations are those that hold every pixel to one relative standard error ε
+    The allocations hold every pixel to one relative standard error ε
     (``n_i = relvar_i / ε²``, clipped to the bounds: what a stopping rule that knew the
     variances would do), over ε on a fine geometric grid; each pixel's error is normal.
+    (An allocation that gave up on the noisiest pixels could do better on the 95th
+    percentile, but no renderer should.)
     A uniform render of n samples has the 95th percentile :func:`_p95` ``(relvar, n)``,
     which falls as n^-1/2, so the n it needs for the allocation's error is closed-form.
 
@@ -318,12 +322,12 @@ def report_lines(analysis: dict) -> list[str]:
                        "worst pixels, which set the 95th percentile, take the budget either "
                        "way)."))
         if "bound_saved" in a:
-            txt += (f" No allocation of {a['min_spp']}–{a['budget']} spp per pixel could save "
-                    f"more than about {100 * a['bound_saved']:.0f} % here (at a "
-                    f"95th-percentile error of {100 * a['bound_p95']:.1f} %): the share an "
-                    "oracle knowing every pixel's variance (from the uniform render at the "
-                    "budget) saves at its best; the spread of the pixels' relative "
-                    "variances, not the stopping rule, sets it.")
+            txt += (f" Holding every pixel to one relative error with {a['min_spp']}–"
+                    f"{a['budget']} spp could save at most about "
+                    f"{100 * a['bound_saved']:.0f} % here (at a 95th-percentile error of "
+                    f"{100 * a['bound_p95']:.1f} %), even knowing every pixel's variance "
+                    "(from the uniform render at the budget): the spread of the pixels' "
+                    "relative variances, not the stopping rule, sets that.")
         if "half_buffer_p95" in a:
             # a tenth apart or more counts as a difference: the p95 of 8 seeds moves by a
             # few per cent from seed to seed

@@ -51,12 +51,15 @@ def _records(spp_adaptive, p95_adaptive):
     out = []
     for seed in range(4):
         out.append(dict(scene="office", mode="interval", target=0.05, n=1024, seed=seed,
+                        min_spp=64,
                         mean_spp=spp_adaptive, rel_p95=p95_adaptive, rel_median=0.01,
                         coverage=0.96, converged=0.9, bias_z=[0.5, -0.5, 0.0]))
         for n in (32, 128, 512):
             out.append(dict(scene="office", mode="uniform", target=None, n=n, seed=seed,
                             mean_spp=n, rel_p95=0.2 * math.sqrt(32 / n), rel_median=0.01,
                             bias_z=[0, 0, 0]))
+        # the bound, as the uniform render at the budget records it (seeds 0.3 and 0.4)
+        out[-1]["bound"] = {"saved": 0.3 + 0.1 * (seed % 2), "spp": 300.0, "p95": 0.04}
         for t, spp, p95 in ((0.01, 100, 0.1), (0.003, 400, 0.05)):
             out.append(dict(scene="office", mode="half-buffer", target=t, n=1024, seed=seed,
                             mean_spp=spp, rel_p95=p95, rel_median=0.01, converged=0.5,
@@ -81,6 +84,9 @@ def test_analysis_reads_the_uniform_spp_for_equal_error():
     assert "| office | 4 | 200.0 | 5.0 % |" in text and "61 %" in text
     assert "at least the 93 % asked for" in text
     assert "61 % of the samples saved" in text
+    # the bound: the mean over the seeds, in the table and in words
+    assert a["bound_saved"] == pytest.approx(0.35) and a["bound_p95"] == pytest.approx(0.04)
+    assert "| 61 % | 35 % |" in text and "could save at most about 35 %" in text
     assert "the interval rule spends its samples better" in text  # 7.1 % against 5.0 %
     # more samples than uniform for the same error is said so, not as a negative saving
     worse = analyse_adaptive(_records(1000.0, 0.05))
