@@ -102,7 +102,9 @@ def test_the_study_runs_in_the_pipeline(tmp_path, client):
     row = next(line for line in text.splitlines() if line.startswith("| office | 2 |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert 16 <= float(cells[2]) <= 64  # adaptive spp between min_spp and the budget
-    cov = float(cells[7].rstrip(" %"))
+    best = float(cells[7].rstrip(" %"))  # the bound, from the uniform render at 64 spp
+    assert 0 <= best < 100  # at worst every pixel at the budget: uniform, nothing saved
+    cov = float(cells[8].rstrip(" %"))
     assert 0 <= cov <= 100 and np.isfinite(cov)
 
 
