@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 
@@ -28,6 +29,26 @@ class OverBudget(ValueError):
     def __init__(self, message: str, estimate: float) -> None:
         super().__init__(message)
         self.estimate = estimate
+
+
+class Budget:
+    """The time budget of one exact computation of ``estimate`` seconds: refused before it
+    starts when the estimate is over ``budget`` (:class:`OverBudget` with ``refusal``), and
+    stopped at :attr:`deadline` (:func:`deadline_of`) when it runs far past it."""
+
+    def __init__(self, estimate: float, budget: float, refusal: str) -> None:
+        if estimate > budget:
+            raise OverBudget(refusal, estimate)
+        self.estimate, self.budget = estimate, budget
+        self.start = time.monotonic()
+        self.deadline = deadline_of(self.start, budget)
+
+    def exceeded(self, what: str, advice: str) -> OverBudget:
+        """The error for ``what`` stopped at the deadline, ``advice`` after its numbers."""
+        return OverBudget(
+            f"{what} stopped after {fmt_seconds(time.monotonic() - self.start)}, past its "
+            f"budget of {self.budget:g} s (estimated {fmt_seconds(self.estimate)}){advice}",
+            self.estimate)
 
 
 def check_budget(budget, name: str = "budget") -> float:

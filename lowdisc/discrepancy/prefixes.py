@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import numbers
-import time
 
 import numpy as np
 
 from .._threads import run_chunks
-from . import _star_exact as E
 from . import _star_kernels as K
 from ._common import as_sample
 from ._star_cost import star_seconds
-from ._star_exact import OverBudget, check_budget, exact_star, fmt_seconds, local_discrepancy
+from ._star_exact import Budget, check_budget, exact_star, fmt_seconds, local_discrepancy
 from .star import STAR_BUDGET
 
 __all__ = ["star_prefixes"]
@@ -147,22 +145,16 @@ def star_prefixes(x, lengths=None, *, budget=STAR_BUDGET):
     order = np.argsort(lengths, kind="stable")
     ascending = lengths[order]
     estimate = r * _estimate(ascending, d)
-    if estimate > budget:
-        raise OverBudget(
-            f"star_prefixes of {len(lengths)} prefixes of up to n = {int(ascending[-1])} "
-            f"points in d = {d} dimensions is estimated to take {fmt_seconds(estimate)}, "
-            f"over its budget of {budget:g} s: ask for fewer lengths, use "
-            f"star_bounds(x[:m]) for bounds, or pass a larger budget= (in seconds)", estimate)
-    start = time.monotonic()
-    deadline = E.deadline_of(start, budget)
+    work = Budget(estimate, budget, (
+        f"star_prefixes of {len(lengths)} prefixes of up to n = {int(ascending[-1])} "
+        f"points in d = {d} dimensions is estimated to take {fmt_seconds(estimate)}, "
+        f"over its budget of {budget:g} s: ask for fewer lengths, use "
+        f"star_bounds(x[:m]) for bounds, or pass a larger budget= (in seconds)"))
     results = np.empty((r, len(lengths)))
     for s, p in enumerate(sample):
         vals = _prefixes_low(p, ascending) if d <= 2 else _prefixes_branch(p, ascending,
-                                                                            deadline)
+                                                                            work.deadline)
         if vals is None:
-            raise OverBudget(
-                f"star_prefixes stopped after {fmt_seconds(time.monotonic() - start)}, "
-                f"past its budget of {budget:g} s (estimated "
-                f"{fmt_seconds(estimate)}); pass a larger budget= or fewer lengths", estimate)
+            raise work.exceeded("star_prefixes", "; pass a larger budget= or fewer lengths")
         results[s, order] = vals
     return results if batched else results[0]

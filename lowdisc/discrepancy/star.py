@@ -3,18 +3,16 @@ bound by threshold accepting."""
 
 from __future__ import annotations
 
-import time
 from itertools import combinations
 
 import numpy as np
 
 from .._seed import as_key
 from .._validate import as_int
-from . import _star_exact as E
 from . import _star_kernels as K
 from ._common import as_sample, finish
 from ._star_cost import max_points, star_seconds
-from ._star_exact import OverBudget, check_budget, exact_star, fmt_seconds, projection_floor
+from ._star_exact import Budget, check_budget, exact_star, fmt_seconds, projection_floor
 from ._star_search import coordinate_grids, threshold_accepting
 
 __all__ = ["star", "star_lower_bound", "MAX_STAR3_POINTS", "STAR_BUDGET"]
@@ -117,23 +115,18 @@ def star(x, *, budget=STAR_BUDGET):
     budget = check_budget(budget)
     r, n, d = sample.shape
     estimate = r * star_seconds(n, d)
-    if estimate > budget:
-        raise OverBudget(
-            f"star of {r if batched else 'a'} set{'s' if batched else ''} of n = {n} points "
-            f"in d = {d} dimensions is estimated to take {fmt_seconds(estimate)}, over "
-            f"its budget of {budget:g} s: use star_bounds(x) for guaranteed "
-            f"lower and upper bounds, or pass a larger budget= (in seconds)", estimate)
-    start = time.monotonic()
-    deadline = E.deadline_of(start, budget)
+    work = Budget(estimate, budget, (
+        f"star of {r if batched else 'a'} set{'s' if batched else ''} of n = {n} points "
+        f"in d = {d} dimensions is estimated to take {fmt_seconds(estimate)}, over "
+        f"its budget of {budget:g} s: use star_bounds(x) for guaranteed "
+        f"lower and upper bounds, or pass a larger budget= (in seconds)"))
     values = []
     for p in sample:
-        found = exact_star(p, deadline=deadline)
+        found = exact_star(p, deadline=work.deadline)
         if found is None:
-            raise OverBudget(
-                f"star stopped after {fmt_seconds(time.monotonic() - start)}, past its "
-                f"budget of {budget:g} s (estimated {fmt_seconds(estimate)}): "
-                f"these points are harder than the estimate assumes. Use star_bounds(x) "
-                f"for guaranteed lower and upper bounds, or pass a larger budget=", estimate)
+            raise work.exceeded("star", (
+                ": these points are harder than the estimate assumes. Use star_bounds(x) "
+                "for guaranteed lower and upper bounds, or pass a larger budget="))
         values.append(found[0])
     return finish(values, batched)
 
