@@ -117,8 +117,9 @@ def _check_common(n, d, scramble, seed, *, start=0, d_name="d", check_size=True)
     return n, d, start, scramble, key
 
 
-def _block_digits(bases: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, int]:
-    """How many low digits each dimension folds into its block table, and the offsets.
+def _block_digits(bases: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """How many low digits each dimension folds into its block table, the tables' sizes
+    (``bases ** ls``; 0 without a table), their offsets and their total size.
 
     Blocks of up to 8192 entries (never more than ``n``, so short runs build small
     tables) or of ``b`` entries for larger bases; dimensions past the table budget
@@ -143,7 +144,7 @@ def _block_digits(bases: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, in
         ls[j], sizes[j] = L, B
         total += B
     toffs = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    return ls, toffs, total
+    return ls, sizes, toffs, total
 
 
 def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
@@ -156,17 +157,18 @@ def _rows(start, n, d_ri, scramble, key, out, col0, hammersley_n):
         return
     bases, ks, inv, digits = _plan(d_ri, scramble)
     digits = _digits(digits, key)
-    ls, toffs, size = _block_digits(bases, n)
+    ls, sizes, toffs, size = _block_digits(bases, n)
     nl = np.empty(max(size, 1))
     nb = int(np.argmin(ls)) if ls[-1] == 0 else d_ri  # the columns with tables, a prefix
-    sizes = bases[:nb] ** ls[:nb]
+    sizes = sizes[:nb]
     # The blocks the rows start + [0, n) touch, per column with a table.
     first = np.zeros(d_ri, np.int64)
     first[:nb] = start // sizes
     hoffs = np.zeros(d_ri + 1, np.int64)
     hoffs[1:nb + 1] = np.cumsum((start + n - 1) // sizes - first[:nb] + 1)
     hoffs[nb + 1:] = hoffs[nb]
-    nh, th = np.empty(max(int(hoffs[-1]), 1)), np.empty(max(int(hoffs[-1]), 1))
+    blocks = max(int(hoffs[-1]), 1)
+    nh, th = np.empty(blocks), np.empty(blocks)
     run_chunks(_radical.block_tables, d_ri, _TABLE_DIMS, bases, ks, ls, toffs, digits, nl,
                first, hoffs, nh, th)
     rows = max(_radical.CHUNK, _CHUNK_COORDS // d_ri)
