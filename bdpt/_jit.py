@@ -58,20 +58,42 @@ kernel's own optimisation of everything linked into it 13-15 %, ``_start`` 6-8 %
 and not kept: ``_start`` inlined into the chunk kernel (what it saved, the chunk kernel
 then spent); the helpers' index arithmetic precomputed as module constants (typing one
 binary operation of two literals is slow, but ``_join`` compiled only 5-15 % faster).
+
+Compiling on two cores
+----------------------
+Numba compiles one function at a time in a process, so the rules above shorten a cold
+compile but leave it serial. :func:`compile_aside` hands part of it to a forked child
+process, which compiles into the on-disk cache while this process compiles the rest;
+kernels that call what the child compiled then load it from the cache (with its LLVM
+bitcode, for linking). The render gives the child the connections and the first depth
+(``_connect``, ``_start``: about half of the compile) as soon as its tracer is built
+(:func:`bdpt.wavefront.callees` says what the chunk kernel passes them), and meanwhile
+checks the camera, computes the first batch's coordinates (compiling the sampler) and
+compiles :func:`~bdpt.subpaths.extend`; the chunk kernel's own compile, which links and
+optimises everything again, stays serial. Measured as pairs of cold first renders
+(``bdpt.render`` of 16 x 16 pixels, fresh processes, empty caches, on a machine where the
+trivial parallel loop's compile took 0.85-0.95 s): glass_sphere with ``rqmc-padded``
+25.9 and 23.0 s before, 14.3 and 12.4 s after; office with ``mc`` 24.3 s before, 12.0 s
+after; the same images, and about the same CPU time in all (17-21 s).
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import os
+import signal
+import sys
+import warnings
 from pathlib import Path
 
 import numba
 import numpy as np
-from numba.core.caching import CacheImpl
+from numba.core.caching import CacheImpl, NullCache
+from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["bind", "jit"]
+__all__ = ["bind", "compile_aside", "compiled", "jit"]
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -212,3 +234,103 @@ def bind(kernel, *args):
         if key is not None:
             _BOUND[kernel, key] = entry
     return entry
+
+
+def _signature(kernel, args):
+    return tuple(kernel.typeof_pyval(a) for a in args)
+
+
+def compiled(kernel, *args) -> bool:
+    """Whether ``kernel`` has code for the types of ``args`` without compiling any: bound
+    or compiled in this process, or in the on-disk cache."""
+    key = type_key(args)
+    if key is not None and (kernel, key) in _BOUND:
+        return True
+    sig = _signature(kernel, args)
+    return sig in kernel.overloads or _on_disk(kernel, sig)
+
+
+def _on_disk(kernel, sig) -> bool:
+    """Whether the on-disk cache holds ``kernel``'s code for ``sig`` (its index read, as
+    Numba's ``Cache.load_overload`` reads it, nothing loaded)."""
+    cache = kernel._cache
+    try:
+        index = cache._cache_file._load_index()
+        return cache._index_key(sig, kernel.targetctx.codegen()) in index
+    except (AttributeError, OSError, ValueError, EOFError):  # no cache, or unreadable
+        return False
+
+
+def _cpus() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+
+
+class Aside:
+    """A kernel compiling in a child process into the on-disk cache
+    (:func:`compile_aside`); :meth:`join` waits for it."""
+
+    def __init__(self, pid: int):
+        self.pid = pid
+
+    def join(self) -> bool:
+        """Wait for the child; whether it compiled and saved the kernel."""
+        if self.pid is None:
+            return False
+        pid, self.pid = self.pid, None
+        try:
+            _, status = os.waitpid(pid, 0)
+        except BaseException:  # interrupted while waiting: the child is no longer wanted
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            raise
+        return os.waitstatus_to_exitcode(status) == 0
+
+    def __del__(self):
+        # never joined (the render stopped before its first batch): not left a zombie
+        if self.pid is not None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+            except (OSError, TypeError, AttributeError):  # reaped, or the interpreter exits
+                pass
+
+
+def compile_aside(calls) -> Aside | None:
+    """Compile each ``(kernel, args)`` of ``calls``, in turn, for the types of its
+    ``args`` in a forked child process, which saves them to the on-disk cache and exits,
+    while this process compiles something else; once :meth:`Aside.join` returns,
+    compiling a kernel that calls them loads them from the cache.
+
+    Numba compiles one function at a time in a process (a global lock), so on a cold
+    cache a render's compile of its kernels is serial; a second process is the only way
+    to give part of it to a second core. Returns None, compiling nothing, where that
+    cannot help: one CPU, no ``fork`` (only Linux is trusted with it in a threaded
+    process), every kernel already compiled or cached, a kernel without a disk cache, or
+    no memory for another process. The child forks holding Numba's compiler lock, so no
+    other thread of this process is mid-compile when it does; it only compiles (it runs
+    no kernel, touches no thread pool), and leaves through ``os._exit``: no exit handler,
+    no buffered output of this process runs twice.
+    """
+    if not sys.platform.startswith("linux") or _cpus() < 2 or numba.config.DISABLE_JIT:
+        return None
+    todo = [(kernel, _signature(kernel, args)) for kernel, args in calls
+            if not isinstance(kernel._cache, NullCache) and not compiled(kernel, *args)]
+    if not todo:
+        return None
+    with global_compiler_lock, warnings.catch_warnings():
+        # Python 3.12 warns of forking a threaded process: safe here (see above)
+        warnings.filterwarnings("ignore", "This process .* is multi-threaded",
+                                DeprecationWarning)
+        try:
+            pid = os.fork()
+        except OSError:  # no memory for another process: compile here, in turn
+            return None
+        if pid == 0:  # the child: compile, save, leave
+            code = 1
+            try:
+                for kernel, sig in todo:
+                    kernel.compile(sig)
+                code = 0 if all(_on_disk(kernel, sig) for kernel, sig in todo) else 1
+            finally:
+                os._exit(code)
+    return Aside(pid)

@@ -34,7 +34,7 @@ import lowdisc
 from lowdisc._validate import check_output_size
 
 from . import embree
-from ._jit import bind
+from ._jit import bind, compile_aside, compiled
 from .adaptive import STOPPING_RULES, AdaptiveFilm, check_adaptive, look_levels, look_schedule
 from .camera import Camera
 from .connect import HEURISTICS, accumulate, connect, resolve, scratch_size, slot_count
@@ -44,7 +44,7 @@ from .geometry import Geometry, chunk_workers, default_threads, run_chunks
 from .progress import Progress
 from .scene import Scene, load_scene
 from .subpaths import allocate, start, step
-from .wavefront import trace_chunk
+from .wavefront import callees, trace_chunk
 
 __all__ = ["RenderResult", "render"]
 
@@ -427,10 +427,11 @@ def render(scene, *, sampler="mc", spp: int | None = None, seed=0, width=None, h
     on = enabled_strategies(kmax, bool(light_tracing), strategies)
 
     geo = Geometry(scene, threads=threads)
-    geo.check_camera(cam_doc)
     cam = Camera.from_dict(cam_doc, width=width, height=height)
     tracer = _Tracer(geo, cam, smp, kmax, on, HEURISTICS.index(heuristic), threads,
                      min(batch, width * height * spp))
+    tracer.compile_aside()  # on a cold cache; the camera's check compiles meanwhile
+    geo.check_camera(cam_doc)
     settings = {
         "scene": scene.name, "width": width, "height": height, "kmax": kmax,
         "light_tracing": bool(light_tracing), "heuristic": heuristic,
@@ -632,6 +633,7 @@ class _Tracer:
         self.invalid = 0
         self._ahead = None  # (ids, pixels, indices, coordinates) of the next batch
         self._entries = {}  # kernel -> its compiled function for the tracer's arguments
+        self._aside = None  # the connections compiling in a child process
 
     @staticmethod
     def _batch_buffers(batch, kmax):
@@ -678,7 +680,7 @@ class _Tracer:
         n = ids.size
         ahead, self._ahead = self._ahead, None
         if ahead is None or not np.array_equal(ahead[0], ids):  # the first batch
-            ahead = self._batch(ids, P)
+            ahead = self._batch(ids, P) if self._entries else self._compile(ids, P)
         _, pixel, index, u = ahead
         own, splat, splat_to, bad = (a[:n] for a in self.results[self._turn])
         self._turn ^= 1
@@ -691,12 +693,9 @@ class _Tracer:
                     return (self._walk(store, pixel[lo:hi], u[lo:hi])
                             + self._connect(store, hi - lo, own[lo:hi], splat[lo:hi],
                                             splat_to[lo:hi], bad[lo:hi]))
-                return self._bound(
-                    trace_chunk, self.G, self.geo.embree_handle, self.cam.array, self.kmax,
-                    self.enabled, self.heuristic, pixel[lo:hi], u[lo:hi], hi - lo, store.E,
-                    store.ER, store.L, store.LR, self.max_eye, self.max_light, store.rays,
-                    store.hits, store.shadow, store.pending, store.blocked, store.scratch,
-                    store.rh, own[lo:hi], splat[lo:hi], splat_to[lo:hi], bad[lo:hi])
+                return self._bound(trace_chunk, *self._chunk_args(
+                    store, pixel[lo:hi], u[lo:hi], own[lo:hi], splat[lo:hi], splat_to[lo:hi],
+                    bad[lo:hi]))
             finally:
                 self._free.put(store)
 
@@ -709,6 +708,51 @@ class _Tracer:
         self.rays += sum(run_chunks(part, n, self.threads, self.chunk, first=first))
         self.invalid += int(bad.sum())
         return own, splat, splat_to, pixel, index
+
+    def _chunk_args(self, store, pixel, u, own, splat, splat_to, bad):
+        """:func:`~bdpt.wavefront.trace_chunk`'s arguments for tracing the samples
+        ``pixel, u`` in ``store``, into the batch's rows ``own, splat, splat_to, bad``."""
+        return (self.G, self.geo.embree_handle, self.cam.array, self.kmax, self.enabled,
+                self.heuristic, pixel, u, pixel.size, store.E, store.ER, store.L, store.LR,
+                self.max_eye, self.max_light, store.rays, store.hits, store.shadow,
+                store.pending, store.blocked, store.scratch, store.rh, own, splat, splat_to,
+                bad)
+
+    def compile_aside(self):
+        """Start compiling the chunk kernel's connections and first depth, about half of
+        a cold compile, in a child process (:func:`bdpt._jit.compile_aside`; nothing if
+        they are compiled or cached): the render calls it as soon as the tracer is built,
+        so that the camera's check, the sampler and the subpaths' depths compile here
+        meanwhile, and the first batch (:meth:`_compile`) waits for it."""
+        if self.stepwise or self._aside is not None:
+            return
+        n = self.chunk
+        rows = [a[:n] for a in self.results[0]]  # own, splat, splat_to, bad
+        # stand-ins of the types of the coordinates, which are not computed yet
+        coords = (np.zeros(n, np.int64), np.zeros((n, self.dims)))
+        calls = callees(*self._chunk_args(self.stores[0], *coords, *rows))
+        self._aside = compile_aside([calls["connect"], calls["start"]])
+
+    def _compile(self, ids, P):
+        """:meth:`_batch` of the first batch, with the chunk kernel's callees compiled in
+        parallel where nothing is yet: the connections and first depth in a child
+        process (:meth:`compile_aside`), while this one computes the batch's coordinates
+        (compiling the sampler's kernels) and compiles the later depths'; the chunk
+        kernel's own compile then finds them all compiled or cached."""
+        self.compile_aside()
+        aside, self._aside = self._aside, None
+        try:
+            ahead = self._batch(ids, P)
+            n = min(self.chunk, ids.size)
+            args = self._chunk_args(self.stores[0], ahead[1][:n], ahead[3][:n],
+                                    *(a[:n] for a in self.results[self._turn]))
+            if aside is not None and not compiled(trace_chunk, *args):
+                kernel, extend_args = callees(*args)["extend"]
+                bind(kernel, *extend_args)
+        finally:
+            if aside is not None:
+                aside.join()
+        return ahead
 
     def _batch(self, ids, P):
         """``(ids, pixel, index, u)`` of samples ``ids``: their pixels and pass numbers

@@ -17,9 +17,9 @@ import numpy as np
 from ._jit import jit
 from .connect import _connect, resolve
 from .embree import intersect, occluded
-from .subpaths import _start, step
+from .subpaths import _start, extend, step
 
-__all__ = ["trace_chunk"]
+__all__ = ["callees", "trace_chunk"]
 
 
 @jit
@@ -55,3 +55,25 @@ def trace_chunk(G, scene, cam_array, kmax, enabled, heuristic, pixel, u, n, E, E
         occluded(scene, so32, sd32, st32, blocked, m, rh)
         resolve(blocked, pending, m, own, splat_to)
     return traced + m
+
+
+def callees(G, scene, cam_array, kmax, enabled, heuristic, pixel, u, n, E, ER, L, LR,
+            max_eye, max_light, rays, hits, shadow, pending, blocked, scratch, rh, own, splat,
+            splat_to, bad):
+    """The large kernels :func:`trace_chunk` calls, each with arguments of the types the
+    chunk kernel passes it when called with these: ``{name: (kernel, args)}``, for a
+    cold compile to compile them first, in parallel (:func:`bdpt._jit.compile_aside`).
+    Keep it in step with the kernel's body (a test compiles both ways and counts)."""
+    rows, o32, d32, tf32 = rays
+    prim, bu, bv = hits
+    so32, sd32, st32 = shadow
+    zero = np.int64(0)
+    return {
+        "connect": (_connect, (G, cam_array, kmax, enabled, heuristic, E, L, zero, n, own,
+                               splat, splat_to, so32, sd32, st32, pending, bad, scratch)),
+        "start": (_start, (G, cam_array, pixel, u, E, ER, L, LR, max_eye, max_light, zero, n,
+                           rows, o32, d32, tf32)),
+        # step's two calls, eye and light, have one signature
+        "extend": (extend, (G, cam_array, u, rows, tf32, prim, bu, bv, E, ER, np.bool_(True),
+                            max_eye, zero, zero, o32, d32, tf32, zero)),
+    }

@@ -3,7 +3,7 @@ drives only its decision."""
 
 from __future__ import annotations
 
-import sys
+import importlib
 
 import numpy as np
 import pytest
@@ -13,6 +13,9 @@ import lowdisc
 from bdpt.camera import Camera
 from bdpt.dimensions import dims_needed, layout
 from bdpt.geometry import Geometry
+
+# the module (the name bdpt.render is the function), imported here, not found imported
+RENDER = importlib.import_module("bdpt.render")
 
 
 @pytest.mark.parametrize("kmax", range(1, 13))
@@ -52,11 +55,10 @@ class _Perturbed(lowdisc.samplers.Sampler):
 
 
 def _walks(sampler, kmax=4, n=64):
-    render_module = sys.modules["bdpt.render"]
     scene = bdpt.scenes.get("furnace")
     geo = Geometry(scene, threads=1)
-    on = render_module.enabled_strategies(kmax, True)
-    tracer = render_module._Tracer(geo, Camera.from_dict(scene.camera), sampler, kmax, on,
+    on = RENDER.enabled_strategies(kmax, True)
+    tracer = RENDER._Tracer(geo, Camera.from_dict(scene.camera), sampler, kmax, on,
                                    0, 1, n)
     E, L = tracer.walk(np.arange(n, dtype=np.int64), np.zeros(n, np.int64))
     return E.pos[:, :, :].copy(), L.pos[:, :, :].copy(), E.cnt.copy(), L.cnt.copy()

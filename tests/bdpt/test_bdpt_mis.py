@@ -18,7 +18,7 @@ few dozen operations (1e-10; an error in the bookkeeping shows as O(1)).
 
 from __future__ import annotations
 
-import sys
+import importlib
 
 import numpy as np
 from bdpt_testing import specular_box
@@ -30,16 +30,18 @@ from bdpt.connect import connect, resolve, scratch_size, slot_count
 from bdpt.geometry import Geometry
 from bdpt.subpaths import allocate
 
+# the module (the name bdpt.render is the function), imported here, not found imported
+RENDER = importlib.import_module("bdpt.render")
+
 KMAX = 6
 
 
 def _tracer(scene, n):
-    render_module = sys.modules["bdpt.render"]
     geo = Geometry(scene, threads=1)
     cam = Camera.from_dict(scene.camera)
-    on = render_module.enabled_strategies(KMAX, True)
+    on = RENDER.enabled_strategies(KMAX, True)
     sampler = lowdisc.samplers.get("mc", spp=1, seed=7)
-    return geo, cam, on, render_module._Tracer(geo, cam, sampler, KMAX, on, 0, 1, n)
+    return geo, cam, on, RENDER._Tracer(geo, cam, sampler, KMAX, on, 0, 1, n)
 
 
 def _cuts(geo, E, i, k):
@@ -85,7 +87,7 @@ def _cut_contributions(geo, cam, on, E1, L1, heuristic):
     k = n - 1
     s, t = np.indices(on.shape)
     on = on & (s + t - 1 == k)  # the path's length alone (module docstring)
-    tracer = sys.modules["bdpt.render"]._Tracer  # the renderer's own buffers for n paths
+    tracer = RENDER._Tracer  # the renderer's own buffers for n paths
     own, splat, splat_to, bad = tracer._batch_buffers(n, KMAX)[0]
     chunk = tracer._chunk_buffers(n, slot_count(KMAX))
     pending = chunk["pending"]

@@ -3,6 +3,9 @@ pack for Embree, each checked against the plain NumPy it replaces."""
 
 from __future__ import annotations
 
+import hashlib
+import importlib
+import json
 import os
 import sys
 import threading
@@ -19,18 +22,20 @@ from bdpt.geometry import EMBREEX_TFAR, Geometry, chunk_workers, run_chunks
 from bdpt.subpaths import start, step
 from bdpt.wavefront import trace_chunk
 
+# the module (the name bdpt.render is the function), imported here, not found imported
+RENDER = importlib.import_module("bdpt.render")
+
 RNG = np.random.default_rng(11)
 
 
 def _tracer(name, n, *, threads=1, chunk=1024, kmax=None):
-    render_module = sys.modules["bdpt.render"]
     scene = bdpt.scenes.get(name)
     kmax = scene.render_settings["kmax"] if kmax is None else kmax
     geo = Geometry(scene, threads=threads)
     cam = Camera.from_dict(scene.camera, width=32, height=32)
-    on = render_module.enabled_strategies(kmax, True)
+    on = RENDER.enabled_strategies(kmax, True)
     sampler = lowdisc.samplers.get("mc", spp=4, seed=3)
-    return render_module._Tracer(geo, cam, sampler, kmax, on, 0, threads, n, chunk=chunk)
+    return RENDER._Tracer(geo, cam, sampler, kmax, on, 0, threads, n, chunk=chunk)
 
 
 def _packed(ER, LR, lo, hi):
@@ -178,15 +183,14 @@ def test_run_chunks_covers_the_range_in_order_on_several_threads():
 def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
     # render's memory check sizes a sample from the storage definitions; a field added to
     # the subpaths or the tracer's buffers without it would make this fail.
-    render_module = sys.modules["bdpt.render"]
-    leaves = render_module._leaves
+    leaves = RENDER._leaves
 
     n, chunk = 37, 16  # three chunks a batch, two of them in flight at once
     tr = _tracer("glass_sphere", n, threads=2, chunk=chunk, kmax=kmax)
     batch, stores = list(leaves(tr.results)), list(leaves(tr.stores))
     assert len(tr.stores) == chunk_workers(n, 2, chunk) == 2
-    assert sum(a.nbytes for a in batch) == n * render_module._batch_sample_bytes(kmax)
-    assert sum(a.nbytes for a in stores) == 2 * (chunk * render_module._chunk_sample_bytes(
+    assert sum(a.nbytes for a in batch) == n * RENDER._batch_sample_bytes(kmax)
+    assert sum(a.nbytes for a in stores) == 2 * (chunk * RENDER._chunk_sample_bytes(
         tr.max_eye, tr.max_light, tr.slots) + 8 * scratch_size(kmax) + 128)  # + RTCRayHit
     assert (tr.max_eye, tr.max_light) == (kmax + 1, kmax)  # what the check assumes
     # every array the tracer holds is counted (none missed in the lists above)
@@ -197,7 +201,7 @@ def test_the_memory_check_prices_exactly_what_the_tracer_allocates(kmax):
 
 @pytest.mark.parametrize("kmax", [1, 3, 6, 10, 40])
 def test_the_default_batch_is_the_most_whole_chunks_that_fit_the_budget(kmax):
-    r = sys.modules["bdpt.render"]
+    r = RENDER
     batch, per_sample = r._default_batch(kmax), r._batch_bytes(kmax)
     assert batch % r._CHUNK == 0 and r._MIN_BATCH <= batch <= r._MAX_BATCH
     assert batch == r._MIN_BATCH or batch * per_sample <= r._BATCH_BYTES
@@ -298,6 +302,85 @@ def test_an_edit_to_a_called_kernel_compiles_its_callers_again(tmp_path):
     assert run() == ["0", "-0.5"]  # compiled again, with the edited madd
 
 
+_ASIDE = """
+import numpy as np
+from numba.core import event
+from bdpt._jit import compile_aside, compiled
+from bdpt.geometry import offset_origin as f
+
+args = (0.5, (1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 1.0))
+before = compiled(f, *args)
+aside = compile_aside([(f, args)])
+print(before, aside.join(), compiled(f, *args), len(f.overloads))
+with event.install_recorder("numba:compile") as rec:
+    p = f(*args)
+print(sum(f.stats.cache_hits.values()), len(rec.buffer), p[2], compile_aside([(f, args)]))
+"""
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="one CPU: nothing compiles aside")
+def test_compile_aside_compiles_in_a_child_into_the_cache_this_process_loads(tmp_path):
+    import subprocess
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-c", _ASIDE], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    first, second = proc.stdout.splitlines()
+    # not compiled, then compiled and saved by the child (none in this process) ...
+    assert first.split() == ["False", "True", "True", "0"]
+    # ... and loaded from the cache, compiling nothing; nothing left to compile aside
+    assert second.split() == ["1", "0", "0.5", "None"]
+
+
+_COLD_RENDER = """
+import collections, hashlib, json
+from numba.core import event
+import bdpt
+
+
+compiled = collections.Counter()
+
+
+class Count(event.Listener):
+    def on_start(self, ev):
+        pass
+
+    def on_end(self, ev):
+        f = ev.data["dispatcher"].py_func
+        compiled[f.__module__ + "." + f.__qualname__] += 1
+
+
+event.register("numba:compile", Count())
+r = bdpt.render("glass_sphere", sampler="rqmc-padded", spp=2, m=2, width=16, height=12,
+                seed=4)
+print(json.dumps(compiled))
+print(hashlib.sha256(r.image.tobytes()).hexdigest())
+"""
+
+
+def test_a_cold_render_compiles_the_connections_and_first_depth_aside(tmp_path):
+    """On a cold cache the render compiles the chunk kernel's connections and first depth
+    in a child process (_Tracer.compile_aside, wavefront.callees): this process then
+    compiles neither, every kernel once, and the image is the one of kernels compiled
+    here."""
+    import subprocess
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    proc = subprocess.run([sys.executable, "-c", _COLD_RENDER], env=env, capture_output=True,
+                          text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    counts, digest = proc.stdout.splitlines()[-2:]
+    counts = json.loads(counts)
+    if len(os.sched_getaffinity(0)) >= 2:
+        assert "bdpt.connect._connect" not in counts and "bdpt.subpaths._start" not in counts
+    assert counts["bdpt.subpaths.extend"] == 1 and counts["bdpt.wavefront.trace_chunk"] == 1
+    assert [k for k, c in counts.items() if k.startswith("bdpt.") and c > 1] == []
+    here = bdpt.render("glass_sphere", sampler="rqmc-padded", spp=2, m=2, width=16,
+                       height=12, seed=4)
+    assert hashlib.sha256(here.image.tobytes()).hexdigest() == digest
+
+
 def test_a_render_on_two_threads_runs_under_the_workqueue_threading_layer():
     """Numba's workqueue layer (the one always present) aborts the process when parallel
     kernels, such as the samplers', run on two threads at once: the renderer calls them
@@ -321,8 +404,7 @@ def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch
     every call a tracer makes must pass the types of its first: checked here on renders
     of every built-in scene, with and without light tracing, on two threads, with the
     chunks traced in one kernel call and step by step."""
-    render_module = sys.modules["bdpt.render"]
-    bound = render_module._Tracer._bound
+    bound = RENDER._Tracer._bound
     seen = {}
 
     def checked(tracer, kernel, *args):
@@ -330,8 +412,8 @@ def test_every_call_of_a_bound_kernel_has_the_types_it_was_bound_for(monkeypatch
         assert seen.setdefault((id(tracer), kernel), types) == types, kernel
         return bound(tracer, kernel, *args)
 
-    monkeypatch.setattr(render_module._Tracer, "_bound", checked)
-    monkeypatch.setattr(render_module._Tracer, "stepwise", stepwise)
+    monkeypatch.setattr(RENDER._Tracer, "_bound", checked)
+    monkeypatch.setattr(RENDER._Tracer, "stepwise", stepwise)
     for name in bdpt.scenes.NAMES:
         for light_tracing in (False, True):
             bdpt.render(name, spp=2, width=16, height=12, kmax=3, threads=2, seed=1,
@@ -346,13 +428,12 @@ def test_a_chunk_in_one_kernel_call_is_the_chunk_step_by_step_bit_for_bit(monkey
     Embree query through Geometry's methods: the same image, rays and invalid count, with
     and without light tracing, on two threads (batches of 2560 samples: two whole chunks
     and two of quarter chunks, which end mid-pass, and a last batch of 2048)."""
-    render_module = sys.modules["bdpt.render"]
     for light_tracing in (False, True):
         kw = dict(spp=3, width=48, height=32, threads=2, seed=4, light_tracing=light_tracing,
                   batch_size=2560)
         out = []
         for stepwise in (True, False):
-            monkeypatch.setattr(render_module._Tracer, "stepwise", stepwise)
+            monkeypatch.setattr(RENDER._Tracer, "stepwise", stepwise)
             out.append(bdpt.render(name, **kw))
         a, b = out
         np.testing.assert_array_equal(a.image, b.image)
