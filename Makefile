@@ -23,9 +23,11 @@ demo: $(STAMP)
 	$(PY) -m lowdisc.demo --out results
 	$(PY) -m bdpt.experiments --quick --out results
 
+# One pytest worker per core: Numba compiles one kernel at a time in a process, and most of
+# a cold run is compiling. Tests are handed out as workers free up (worksteal).
 test: $(STAMP)
 	$(PY) -m ruff check lowdisc bdpt benchmarks tests docs
-	$(PY) -m pytest -m "not slow" -q
+	$(PY) -m pytest -m "not slow" -q -n auto --dist worksteal
 
 bench: $(BENCH_STAMP)
 	$(PY) benchmarks/startup.py
