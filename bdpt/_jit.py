@@ -230,13 +230,14 @@ def bind(kernel, *args):
     key = type_key(args)
     entry = None if key is None else _BOUND.get((kernel, key))
     if entry is None:
-        entry = kernel.compile(tuple(kernel.typeof_pyval(a) for a in args))
+        entry = kernel.compile(_signature(kernel, args))
         if key is not None:
             _BOUND[kernel, key] = entry
     return entry
 
 
 def _signature(kernel, args):
+    """The Numba types of ``args`` as ``kernel``'s dispatcher types them."""
     return tuple(kernel.typeof_pyval(a) for a in args)
 
 

@@ -745,7 +745,7 @@ class _Tracer:
             ahead = self._batch(ids, P)
             n = min(self.chunk, ids.size)
             args = self._chunk_args(self.stores[0], ahead[1][:n], ahead[3][:n],
-                                    *(a[:n] for a in self.results[self._turn]))
+                                    *(a[:n] for a in self.results[0]))
             if aside is not None and not compiled(trace_chunk, *args):
                 kernel, extend_args = callees(*args)["extend"]
                 bind(kernel, *extend_args)
